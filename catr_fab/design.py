@@ -1,0 +1,404 @@
+"""Immutable design model: materials, slit parameters, tubes, segments, robot (SPEC §1, §8).
+
+The objects are frozen dataclasses validated at construction by :func:`validate_robot`, which
+returns *every* violated rule as a one-line message naming the field path, the value with its
+unit and the rule (``segments[0].outer.slits.d_s = 0.08 mm: outside 0.03–0.06 mm (Table I)``).
+Building a :class:`Robot` with a violated rule raises :class:`~catr_fab.errors.DesignError`.
+
+Table I bounds and waivers
+--------------------------
+Table I of the paper bounds the slit parameters of the *optimiser's* design space.  The paper's
+own Table III design leaves it (outer-tube ``theta_s`` = 64.4° and 62.4° > 60°).  A design file
+may therefore waive a Table I bound for a named slit parameter with
+``table1_waivers = ["theta_s"]`` inside that tube's ``[...slits]`` table.  A waived bound is
+still checked, and a violation is reported by :func:`catr_fab.checks.design_checks` as a
+``warning`` (check id ``table1-bound``) instead of refusing the file.  Physical rules (positive
+dimensions, ``0 < beta < 2π``, ``0 < theta_s < π/2``, nesting, ``N`` integer, ``n`` odd) can
+never be waived.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Mapping
+
+from . import tolerances
+from .errors import DesignError
+
+__all__ = [
+    "Material",
+    "MATERIALS",
+    "Slits",
+    "Tube",
+    "Segment",
+    "Rules",
+    "Robot",
+    "TABLE1_BOUNDS",
+    "validate_robot",
+    "table1_violations",
+]
+
+TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True, slots=True)
+class Material:
+    """A tube material.
+
+    Parameters
+    ----------
+    name : str
+    E : float, MPa (= N/mm²) — Young's modulus.
+    strain_limit : float — recoverable (elastic or superelastic) strain, dimensionless.
+    description : str — where the numbers come from.
+    """
+
+    name: str
+    E: float
+    strain_limit: float
+    description: str = ""
+
+
+#: Built-in materials.  Values are typical handbook figures, not certificates: a design that
+#: depends on them should add its own ``[materials.NAME]`` from the tube supplier's data sheet.
+MATERIALS: Mapping[str, Material] = MappingProxyType(
+    {
+        "SS304": Material(
+            "SS304", 193_000.0, 0.0011,
+            "304 stainless, annealed: E 193 GPa, 0.2 % proof ≈ 215 MPa → elastic strain ≈ 0.11 %",
+        ),
+        "SS304-spring": Material(
+            "SS304-spring", 193_000.0, 0.005,
+            "304 stainless, spring temper: proof ≈ 1000 MPa → elastic strain ≈ 0.5 %",
+        ),
+        "NiTi": Material(
+            "NiTi", 75_000.0, 0.06,
+            "superelastic nitinol, austenite E ≈ 75 GPa, ≈ 6 % recoverable (6–8 % quoted)",
+        ),
+    }
+)
+
+#: Table I bounds of the paper (mm and rad); ``beta``'s 0–2π is physical and not listed here.
+TABLE1_BOUNDS: Mapping[str, tuple[float, float]] = MappingProxyType(
+    {
+        "N": (1, 1000),
+        "n": (1, 5),
+        "d_s": (0.03, 0.06),
+        "d_h": (0.25, 0.3),
+        "l_s": (0.1, 0.7),
+        "d_g": (0.3, 0.6),
+        "theta_s": (math.radians(25.0), math.radians(60.0)),
+    }
+)
+
+_NAME_RE = re.compile(r"^[a-z0-9-]+$")
+
+
+@dataclass(frozen=True, slots=True)
+class Slits:
+    """Tenon-mortise slit parameters of one tube (paper Table I/III; SPEC §4).
+
+    beta : rad — central angle of the uncut spine.
+    l_s : mm — tenon length (plateau of the dovetail wave).
+    d_g : mm — gap between adjacent slits (material between slit bands, axially).
+    N : int — number of slits along the pattern.
+    n : int — tenon-mortise periods across one slit (odd).
+    d_s : mm — slit width (perpendicular to the slit centreline).
+    d_h : mm — height of the dovetail (axial rise of the centreline).
+    theta_s : rad — flank angle of the tenon.
+    table1_waivers : parameter names whose Table I bound is reported as a warning.
+    """
+
+    beta: float
+    l_s: float
+    d_g: float
+    N: int
+    n: int
+    d_s: float
+    d_h: float
+    theta_s: float
+    table1_waivers: tuple[str, ...] = ()
+
+    @property
+    def pitch(self) -> float:
+        """Axial slit pitch ``d_s + d_g`` (mm)."""
+        return self.d_s + self.d_g
+
+    @property
+    def flank_run(self) -> float:
+        """Undercut run of one flank ``a = d_h / tan θ_s`` (mm; SPEC §4)."""
+        return self.d_h / math.tan(self.theta_s)
+
+    @property
+    def period(self) -> float:
+        """Length of one dovetail period ``p = 2 l_s - 2 d_h / tan θ_s`` (mm; SPEC §4)."""
+        return 2.0 * self.l_s - 2.0 * self.flank_run
+
+    @property
+    def neck(self) -> float:
+        """Tenon neck width ``l_s - 2 d_h / tan θ_s`` (mm; SPEC §4)."""
+        return self.l_s - 2.0 * self.flank_run
+
+
+@dataclass(frozen=True, slots=True)
+class Tube:
+    """One patterned tube (SPEC §8 ``[segments.outer]`` / ``[segments.inner]``).
+
+    od, id : mm — outer and inner diameter (formulas use radii ``R_o = od/2``, ``R_i = id/2``).
+    material : Material.
+    base_length : mm — uncut rigid section behind the pattern.
+    tip_length : mm — uncut land at the tip for the weld.
+    slits : Slits.
+    """
+
+    od: float
+    id: float
+    material: Material
+    base_length: float
+    tip_length: float
+    slits: Slits
+
+    @property
+    def R_o(self) -> float:
+        return self.od / 2.0
+
+    @property
+    def R_i(self) -> float:
+        return self.id / 2.0
+
+
+@dataclass(frozen=True, slots=True)
+class Segment:
+    """One CATR segment: an outer and an inner tube welded at the tip (SPEC §1, §8).
+
+    length : mm — patterned (steerable) length ``L``, common to both tubes.
+    stroke : (min, max) mm — push/pull range of ``D_p``.
+    translation : (min, max) mm — range of the segment's advance ``q``.
+    rotation : (min, max) rad — range of the base rotation ``theta_M``.
+    compliant_length : mm — passive section behind the pattern (distal: 40).
+    """
+
+    name: str
+    length: float
+    stroke: tuple[float, float]
+    translation: tuple[float, float]
+    rotation: tuple[float, float]
+    compliant_length: float
+    outer: Tube
+    inner: Tube
+
+    def tube(self, which: str) -> Tube:
+        """The ``"outer"`` or ``"inner"`` tube."""
+        if which not in ("outer", "inner"):
+            raise KeyError(which)
+        return self.outer if which == "outer" else self.inner
+
+
+@dataclass(frozen=True, slots=True)
+class Rules:
+    """Design-wide rule parameters (``[rules]`` in the design file; all optional).
+
+    radial_gap : mm — minimum radial gap between nested tubes (default 0.05, paper Section V).
+    min_feature : mm — smallest web, neck or spine the shop holds (default 0.02).
+    """
+
+    radial_gap: float = tolerances.RADIAL_GAP_MIN
+    min_feature: float = tolerances.MIN_FEATURE
+
+
+@dataclass(frozen=True, slots=True)
+class Robot:
+    """A whole design: one or more nested segments, proximal first (SPEC §8).
+
+    Construction validates every rule and raises :class:`DesignError` listing all violations.
+    """
+
+    name: str
+    segments: tuple[Segment, ...]
+    rules: Rules = field(default_factory=Rules)
+    materials: Mapping[str, Material] = field(default_factory=lambda: MATERIALS)
+
+    def __post_init__(self) -> None:
+        problems = validate_robot(self)
+        if problems:
+            raise DesignError(problems)
+
+    def segment(self, name: str) -> Segment:
+        for seg in self.segments:
+            if seg.name == name:
+                return seg
+        raise KeyError(name)
+
+    def tubes(self):
+        """Yield ``(segment, which, tube)`` for every tube, proximal outer first."""
+        for seg in self.segments:
+            yield seg, "outer", seg.outer
+            yield seg, "inner", seg.inner
+
+
+# ----------------------------------------------------------------------------------- rules
+
+
+def _fmt(value, unit: str) -> str:
+    if isinstance(value, float):
+        text = f"{value:.6g}"
+    else:
+        text = repr(value) if isinstance(value, str) else str(value)
+    if unit == "rad" and isinstance(value, (int, float)) and not isinstance(value, bool):
+        return f"{text} rad ({math.degrees(value):.4g}°)"
+    return f"{text} {unit}".rstrip()
+
+
+def _v(path: str, value, unit: str, rule: str) -> str:
+    """One violation line: ``path = value unit: rule``."""
+    return f"{path} = {_fmt(value, unit)}: {rule}"
+
+
+def _bound_text(name: str, lo: float, hi: float) -> str:
+    if name == "theta_s":
+        return f"outside {math.degrees(lo):.4g}–{math.degrees(hi):.4g}° (Table I)"
+    if name in ("N", "n"):
+        return f"outside {lo:g}–{hi:g} (Table I)"
+    return f"outside {lo:g}–{hi:g} mm (Table I)"
+
+
+_SLIT_UNITS = {"beta": "rad", "l_s": "mm", "d_g": "mm", "N": "", "n": "", "d_s": "mm",
+               "d_h": "mm", "theta_s": "rad"}
+
+
+def table1_violations(slits: Slits, path: str) -> list[tuple[str, str]]:
+    """Table I bound violations of one tube's slits as ``(parameter, message)`` pairs.
+
+    Paper Table I; waived parameters are included too (the caller decides the level).
+    """
+    out = []
+    for name, (lo, hi) in TABLE1_BOUNDS.items():
+        value = getattr(slits, name)
+        # A relative slack of 1e-9 keeps bounds that are typed exactly (0.06) from failing on
+        # the float of a derived value (30/74 - 0.06).
+        slack = 1e-9 * max(abs(lo), abs(hi))
+        if value < lo - slack or value > hi + slack:
+            out.append((name, _v(f"{path}.{name}", value, _SLIT_UNITS[name], _bound_text(name, lo, hi))))
+    return out
+
+
+def _validate_slits(s: Slits, path: str) -> list[str]:
+    p: list[str] = []
+    for name in ("l_s", "d_g", "d_s", "d_h"):
+        value = getattr(s, name)
+        if not (value > 0 and math.isfinite(value)):
+            p.append(_v(f"{path}.{name}", value, "mm", "must be a positive finite length"))
+    if not (0.0 < s.beta < TWO_PI):
+        p.append(_v(f"{path}.beta", s.beta, "rad",
+                    "must lie strictly between 0 (no spine) and 2π (no cut)"))
+    if not (0.0 < s.theta_s < math.pi / 2):
+        p.append(_v(f"{path}.theta_s", s.theta_s, "rad", "must lie strictly between 0 and π/2"))
+    if isinstance(s.N, bool) or not isinstance(s.N, int) or s.N < 1:
+        p.append(_v(f"{path}.N", s.N, "", "must be an integer ≥ 1 (round it; SPEC §4)"))
+    if isinstance(s.n, bool) or not isinstance(s.n, int) or s.n < 1 or s.n % 2 == 0:
+        p.append(_v(f"{path}.n", s.n, "", "must be an odd integer 1, 3 or 5 (Table I)"))
+    for name in s.table1_waivers:
+        if name not in TABLE1_BOUNDS:
+            p.append(_v(f"{path}.table1_waivers", name, "",
+                        f"unknown parameter; Table I bounds exist for {', '.join(TABLE1_BOUNDS)}"))
+    if not p:
+        for name, message in table1_violations(s, path):
+            if name not in s.table1_waivers:
+                p.append(message + f"; waive with table1_waivers = [\"{name}\"] to reproduce a published design")
+    return p
+
+
+def _validate_tube(t: Tube, path: str) -> list[str]:
+    p: list[str] = []
+    ok = True
+    for name in ("od", "id"):
+        value = getattr(t, name)
+        if not (value > 0 and math.isfinite(value)):
+            p.append(_v(f"{path}.{name}", value, "mm", "must be a positive finite diameter"))
+            ok = False
+    if ok and not t.id < t.od:
+        p.append(_v(f"{path}.id", t.id, "mm", f"must be smaller than od = {t.od:g} mm"))
+    for name in ("base_length", "tip_length"):
+        value = getattr(t, name)
+        if not (value >= 0 and math.isfinite(value)):
+            p.append(_v(f"{path}.{name}", value, "mm", "must be a non-negative finite length"))
+    p += _validate_slits(t.slits, f"{path}.slits")
+    return p
+
+
+def _validate_range(value, path: str, unit: str) -> list[str]:
+    lo, hi = value
+    if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi:
+        return [_v(path, f"[{lo:g}, {hi:g}]", unit, "must be [min, max] with finite min ≤ max")]
+    return []
+
+
+def _validate_segment(seg: Segment, path: str, rules: Rules) -> list[str]:
+    p: list[str] = []
+    if not _NAME_RE.match(seg.name):
+        p.append(_v(f"{path}.name", seg.name, "", "must match [a-z0-9-]+ (used in file names)"))
+    if not (seg.length > 0 and math.isfinite(seg.length)):
+        p.append(_v(f"{path}.length", seg.length, "mm", "must be a positive finite length"))
+    p += _validate_range(seg.stroke, f"{path}.stroke", "mm")
+    p += _validate_range(seg.translation, f"{path}.translation", "mm")
+    p += _validate_range(seg.rotation, f"{path}.rotation", "rad")
+    if not p:
+        lo, hi = seg.stroke
+        if not lo <= 0.0 <= hi:
+            p.append(_v(f"{path}.stroke", f"[{lo:g}, {hi:g}]", "mm", "must contain 0 (the straight rest state)"))
+        if max(-lo, hi) >= seg.length:
+            p.append(_v(f"{path}.stroke", f"[{lo:g}, {hi:g}]", "mm",
+                        f"|D_p| must stay below the patterned length {seg.length:g} mm (Eq. 1)"))
+        rlo, rhi = seg.rotation
+        if rhi - rlo > TWO_PI + 1e-9:
+            p.append(_v(f"{path}.rotation", f"[{rlo:g}, {rhi:g}]", "rad", "must span at most 2π"))
+    if not (seg.compliant_length >= 0 and math.isfinite(seg.compliant_length)):
+        p.append(_v(f"{path}.compliant_length", seg.compliant_length, "mm", "must be a non-negative finite length"))
+    p += _validate_tube(seg.outer, f"{path}.outer")
+    p += _validate_tube(seg.inner, f"{path}.inner")
+    o, i = seg.outer, seg.inner
+    if o.id > 0 and i.od > 0:
+        gap = (o.id - i.od) / 2.0
+        if gap < rules.radial_gap - 1e-12:
+            p.append(_v(f"{path}.inner.od", i.od, "mm",
+                        f"radial gap to the outer tube (id {o.id:g} mm) is {gap:.4g} mm, "
+                        f"below the minimum {rules.radial_gap:g} mm (rules.radial_gap)"))
+    return p
+
+
+def validate_robot(robot: Robot) -> list[str]:
+    """Every violated rule of a robot design, as one-line messages (empty when valid).
+
+    Rules: SPEC §8 and issue 2 — positive dimensions, ``id < od``, tubes of a segment nest
+    with a radial gap ≥ ``rules.radial_gap``, segments nest (distal outer OD fits inside the
+    proximal inner ID with the same gap), ``n`` odd 1..5, ``N`` integer ≥ 1, Table I bounds
+    (unless waived), material known.
+    """
+    p: list[str] = []
+    if not _NAME_RE.match(robot.name or ""):
+        p.append(_v("name", robot.name, "", "must match [a-z0-9-]+ (it names the output folder)"))
+    r = robot.rules
+    if not (r.radial_gap >= 0 and math.isfinite(r.radial_gap)):
+        p.append(_v("rules.radial_gap", r.radial_gap, "mm", "must be a non-negative finite length"))
+    if not (r.min_feature >= 0 and math.isfinite(r.min_feature)):
+        p.append(_v("rules.min_feature", r.min_feature, "mm", "must be a non-negative finite length"))
+    if not robot.segments:
+        p.append("segments = []: a design needs at least one [[segments]] block")
+    seen = set()
+    for k, seg in enumerate(robot.segments):
+        if seg.name in seen:
+            p.append(_v(f"segments[{k}].name", seg.name, "", "duplicates an earlier segment's name"))
+        seen.add(seg.name)
+        p += _validate_segment(seg, f"segments[{k}]", r)
+    for k in range(1, len(robot.segments)):
+        prox, dist = robot.segments[k - 1], robot.segments[k]
+        if prox.inner.id > 0 and dist.outer.od > 0:
+            gap = (prox.inner.id - dist.outer.od) / 2.0
+            if gap < r.radial_gap - 1e-12:
+                p.append(_v(f"segments[{k}].outer.od", dist.outer.od, "mm",
+                            f"must pass through segments[{k-1}].inner (id {prox.inner.id:g} mm) with a radial "
+                            f"gap ≥ {r.radial_gap:g} mm, the gap is {gap:.4g} mm"))
+    return p
