@@ -35,3 +35,43 @@ def analyse(robot: Robot, extra_checks=()) -> dict:
         segments.append(entry)
     checks = [c.as_dict() for c in list(design_checks(robot)) + list(extra_checks)]
     return {"design": robot.name, "segments": segments, "checks": checks}
+
+
+def coupling_residuals(R_o: float, L: float, beta: float, l_s: float, d_g: float, N: float, n: int,
+                       d_s: float, d_h: float, theta_s: float) -> dict:
+    """Residuals of the two coupling equations of one tube (Eq. coupling; SPEC §1, §5).
+
+    Returns ``coupling`` = ``(2 l_s - 2 d_h/tan θ_s) n - (2π - β) R_o`` (mm), ``pitch`` =
+    ``N (d_s + d_g) - L`` (mm) and both relative to their right-hand sides.  ``N`` may be the
+    paper's unrounded value.
+    """
+    import math
+
+    need = (2 * l_s - 2 * d_h / math.tan(theta_s)) * n
+    have = (2 * math.pi - beta) * R_o
+    pitch = N * (d_s + d_g)
+    return {"coupling": need - have, "coupling_rel": (need - have) / have,
+            "pitch": pitch - L, "pitch_rel": (pitch - L) / L}
+
+
+def table3_residuals(L: float = 30.0) -> dict:
+    """SPEC §1's check of the paper's Table III: coupling, pitch and closure residuals.
+
+    Uses the printed (unrounded) Table III values and the Table II tubes read as OD / ID.
+    Closure: ``N_o d_s^o / cos θ_s^o - N_i d_s^i`` per pair, absolute (mm) and relative.
+    """
+    import math
+
+    from .paper import TABLE3, TUBES_OD_ID_MM
+
+    tubes = {}
+    for (seg, which), p in TABLE3.items():
+        od, _ = TUBES_OD_ID_MM[(seg, which)]
+        tubes[f"{seg}.{which}"] = coupling_residuals(od / 2, L, **p)
+    closure = {}
+    for seg in ("proximal", "distal"):
+        o, i = TABLE3[(seg, "outer")], TABLE3[(seg, "inner")]
+        lhs = o["N"] * o["d_s"] / math.cos(o["theta_s"])
+        rhs = i["N"] * i["d_s"]
+        closure[seg] = {"outer_side": lhs, "inner_side": rhs, "mismatch": lhs - rhs, "mismatch_rel": (lhs - rhs) / rhs}
+    return {"tubes": tubes, "closure": closure}

@@ -22,7 +22,7 @@ from typing import Callable
 
 from .design import Robot
 
-__all__ = ["BuildContext", "STAGES", "run_build"]
+__all__ = ["BuildContext", "STAGES", "FINAL_STAGES", "run_build"]
 
 log = logging.getLogger("catr_fab")
 
@@ -77,10 +77,23 @@ def stage_kinematics(ctx: BuildContext) -> list[Path]:
     return [ctx.out / "kinematics.json"]
 
 
+def stage_report(ctx: BuildContext) -> list[Path]:
+    from .report.render import render_report
+
+    html = render_report(ctx.robot, ctx.results)
+    (ctx.out / "report.html").write_text(html, "utf-8")
+    return [ctx.out / "report.html"]
+
+
 #: ``(name, function)`` in pipeline order.
 STAGES: list[tuple[str, Callable[[BuildContext], list[Path]]]] = [
     ("analyse", stage_analyse),
     ("kinematics", stage_kinematics),
+]
+
+#: Stages that consume every other stage's results; they run after :data:`STAGES`.
+FINAL_STAGES: list[tuple[str, Callable[[BuildContext], list[Path]]]] = [
+    ("report", stage_report),
 ]
 
 
@@ -107,7 +120,7 @@ def run_build(robot: Robot, dest: Path, options: dict | None = None, progress=No
     ctx = BuildContext(robot=robot, out=tmp, options=dict(options or {}))
     stages = []
     try:
-        for name, fn in STAGES:
+        for name, fn in STAGES + FINAL_STAGES:
             t0 = time.perf_counter()
             files = fn(ctx)
             dt = time.perf_counter() - t0
@@ -124,6 +137,10 @@ def run_build(robot: Robot, dest: Path, options: dict | None = None, progress=No
             "resolved_design": dumps_design(robot),
         }
         (tmp / "manifest.json").write_text(_json(manifest), "utf-8")
+        # mkdtemp creates 0700; a build output is an ordinary folder (0777 minus the umask).
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o777 & ~umask)
         # Swap: move the old output aside, move the new one in, then delete the old one.
         old = None
         if dest.exists():

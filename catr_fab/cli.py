@@ -120,7 +120,7 @@ def _cmd_fk(args) -> int:
 
 
 def _cmd_build(args) -> int:
-    from .build import STAGES, run_build
+    from .build import FINAL_STAGES, STAGES, run_build
 
     robot = _load(args)
     dest = Path(args.output) if args.output else Path("outputs") / robot.name
@@ -132,7 +132,7 @@ def _cmd_build(args) -> int:
 
         live = Progress(transient=True)
         live.start()
-        task = live.add_task(f"building {robot.name}", total=len(STAGES))
+        task = live.add_task(f"building {robot.name}", total=len(STAGES) + len(FINAL_STAGES))
 
         def progress(name, dt):
             live.update(task, advance=1, description=f"{name} done ({dt:.2f} s)")
@@ -147,6 +147,28 @@ def _cmd_build(args) -> int:
     else:
         ran = ", ".join(f"{s['stage']} ({s['seconds']:.2f} s)" for s in summary["stages"])
         sys.stdout.write(f"built {robot.name} into {summary['output']}\nstages run: {ran}\n")
+    return 0
+
+
+# ------------------------------------------------------------------------------- report
+
+
+def _cmd_report(args) -> int:
+    """Run the whole pipeline in a scratch folder and keep only ``report.html`` (SPEC §8)."""
+    import shutil
+    import tempfile
+
+    from .build import run_build
+    from .io.atomic import write_bytes
+
+    robot = _load(args)
+    out = Path(args.output) if args.output else Path("outputs") / robot.name
+    with tempfile.TemporaryDirectory(prefix="catr-fab-report.") as scratch:
+        run_build(robot, Path(scratch) / robot.name)
+        data = (Path(scratch) / robot.name / "report.html").read_bytes()
+        shutil.rmtree(Path(scratch) / robot.name, ignore_errors=True)
+    target = write_bytes(out / "report.html", data)
+    sys.stdout.write(f"wrote {target}\n")
     return 0
 
 
@@ -182,6 +204,11 @@ def _parser() -> argparse.ArgumentParser:
                     help="CSV with columns q_p,Dp_p,thetaM_p[,q_d,Dp_d,thetaM_d] (mm, rad)")
     sp.add_argument("--json", action="store_true", help="JSON {poses: [{x,y,z,nx,ny,nz}]}")
     sp.set_defaults(func=_cmd_fk)
+
+    sp = sub.add_parser("report", help="the self-contained HTML design report")
+    design_arg(sp)
+    sp.add_argument("-o", "--output", metavar="DIR", help="folder for report.html (default outputs/<name>/)")
+    sp.set_defaults(func=_cmd_report)
 
     return p
 

@@ -1,0 +1,1 @@
+"""HTML design report (issue 7)."""

@@ -1,0 +1,109 @@
+"""The HTML design report: content, determinism, and a real browser opening it (issue 7).
+
+The browser tests use Debian's headless Chromium (installed by ``.ci/run``); where it is
+absent they are skipped with the reason shown in pytest's summary (``-rs``).
+"""
+
+from __future__ import annotations
+
+import html.parser
+import math
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from catr_fab.analysis import analyse, table3_residuals
+from catr_fab.io.design_toml import load_design
+from catr_fab.paper import TABLE3, TUBES_OD_ID_MM
+from catr_fab.report.render import render_report
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+REQUIRED_SECTIONS = ("summary", "parameters", "derived", "checks", "paper", "bending")
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_design(None)
+
+
+@pytest.fixture(scope="module")
+def report_html(robot):
+    return render_report(robot, {"analyse": analyse(robot)})
+
+
+class _Collect(html.parser.HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.ids, self.tags, self.srcs = [], [], []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        self.tags.append(tag)
+        if "id" in a:
+            self.ids.append(a["id"])
+        for key in ("src", "href"):
+            if key in a and a[key] and not a[key].startswith("#"):
+                self.srcs.append(a[key])
+
+
+def test_report_has_every_section_and_is_self_contained(report_html):
+    p = _Collect()
+    p.feed(report_html)
+    for sec in REQUIRED_SECTIONS:
+        assert sec in p.ids, f"section {sec!r} missing"
+    # self-contained: no external resource of any kind, no script
+    assert p.srcs == []
+    assert "script" not in p.tags
+    assert report_html.count("<svg") >= 2
+
+
+def test_report_is_deterministic(robot, report_html):
+    again = render_report(robot, {"analyse": analyse(robot)})
+    assert again == report_html
+
+
+def test_report_shows_table3_residuals_computed_from_the_printed_values(report_html):
+    # Independent recomputation of one residual from the printed Table III (SPEC §1).
+    p = TABLE3[("proximal", "outer")]
+    R_o = TUBES_OD_ID_MM[("proximal", "outer")][0] / 2
+    coupling = (2 * p["l_s"] - 2 * p["d_h"] / math.tan(p["theta_s"])) * p["n"] - (2 * math.pi - p["beta"]) * R_o
+    assert table3_residuals()["tubes"]["proximal.outer"]["coupling"] == pytest.approx(coupling, abs=1e-15)
+    assert f"{1000 * coupling:+.3f}" in report_html
+
+
+def test_report_states_the_angles_beside_the_paper(robot, report_html):
+    a = analyse(robot)
+    prox = a["segments"][0]
+    assert f"{math.degrees(prox['theta_up']):.1f}°" in report_html
+    assert "170°" in report_html and "173°" in report_html
+
+
+def _chromium(args, tmp_path):
+    cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+           "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic",
+           f"--user-data-dir={tmp_path / 'profile'}", "--enable-logging=stderr", "--v=0", *args]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+
+
+def _console_errors(stderr: str) -> list[str]:
+    return [line for line in stderr.splitlines() if ":CONSOLE" in line]
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium not installed (apt-get install chromium; .ci/run does)")
+def test_report_opens_in_chromium_without_console_errors(report_html, tmp_path):
+    page = tmp_path / "report.html"
+    page.write_text(report_html, "utf-8")
+    shot = tmp_path / "report.png"
+    res = _chromium(["--window-size=1200,2000", f"--screenshot={shot}", page.as_uri()], tmp_path)
+    assert shot.exists() and shot.stat().st_size > 10_000, res.stderr[-2000:]
+    assert _console_errors(res.stderr) == []
+    dom = _chromium(["--dump-dom", page.as_uri()], tmp_path)
+    assert dom.returncode == 0
+    assert _console_errors(dom.stderr) == []
+    for sec in REQUIRED_SECTIONS:
+        assert re.search(rf'id="{sec}"', dom.stdout), f"section {sec} not in the rendered DOM"
+    # the figures survived parsing as SVG elements
+    assert dom.stdout.count("<svg") >= 2
