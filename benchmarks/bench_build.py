@@ -1,0 +1,60 @@
+"""Benchmark: `catr-fab build` on the embedded paper design, end to end (issue 7).
+
+Runs the real console script in a subprocess (fresh interpreter, as a user would), REPEAT
+times, and prints wall time, the stage times from the JSON summary, and the peak resident
+memory of the child (ru_maxrss).  Also checks that consecutive builds give identical manifest
+hashes.  Usage: ``python benchmarks/bench_build.py [REPEAT]``.
+"""
+
+from __future__ import annotations
+
+import json
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPEAT = int(sys.argv[1]) if len(sys.argv) > 1 else 3
+EXE = Path(sys.executable).with_name("catr-fab")
+
+
+def one(out: Path) -> tuple[float, dict, float]:
+    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    t0 = time.perf_counter()
+    res = subprocess.run([str(EXE), "build", "-o", str(out), "--json"], capture_output=True, text=True, check=True)
+    wall = time.perf_counter() - t0
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    return wall, json.loads(res.stdout), max(peak, before) / 1024.0
+
+
+def main() -> None:
+    walls, manifests, peaks, stages = [], [], [], {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(REPEAT):
+            out = Path(tmp) / f"run{k}"
+            wall, summary, peak = one(out)
+            walls.append(wall)
+            peaks.append(peak)
+            for s in summary["stages"]:
+                stages.setdefault(s["stage"], []).append(s["seconds"])
+            m = json.loads((out / "manifest.json").read_text())
+            manifests.append([(f["path"], f["sha256"]) for f in m["files"]])
+    print(f"catr-fab build (paper-dual-segment), {REPEAT} runs")
+    print("| quantity | min | median | max |")
+    print("|---|---|---|---|")
+    walls_s = sorted(walls)
+    print(f"| wall time (s, incl. interpreter start) | {walls_s[0]:.2f} | {walls_s[len(walls_s)//2]:.2f} | {walls_s[-1]:.2f} |")
+    for name, ts in stages.items():
+        ts = sorted(ts)
+        print(f"| stage `{name}` (s) | {ts[0]:.3f} | {ts[len(ts)//2]:.3f} | {ts[-1]:.3f} |")
+    print(f"| peak RSS of the build process (MB, max over runs) | | | {max(peaks):.0f} |")
+    same = all(m == manifests[0] for m in manifests)
+    print(f"\nmanifest hashes identical across runs: {same}")
+    if not same:
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()
