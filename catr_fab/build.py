@@ -41,9 +41,10 @@ def _json(data) -> str:
 
 def stage_analyse(ctx: BuildContext) -> list[Path]:
     from .analysis import analyse
+    from .fabrication import fabrication_checks
     from .io.design_toml import dumps_design
 
-    result = analyse(ctx.robot)
+    result = analyse(ctx.robot, extra_checks=fabrication_checks(ctx.robot))
     ctx.results["analyse"] = result
     (ctx.out / "analysis.json").write_text(_json(result), "utf-8")
     (ctx.out / "design.toml").write_text(dumps_design(ctx.robot), "utf-8")
@@ -77,6 +78,75 @@ def stage_kinematics(ctx: BuildContext) -> list[Path]:
     return [ctx.out / "kinematics.json"]
 
 
+def stage_cut(ctx: BuildContext) -> list[Path]:
+    """Laser files ``<segment>-<tube>.dxf/.svg`` and ``cutlist.json`` (issue 3).
+
+    Options (all optional): ``cut_mode`` (``outline``), ``kerf`` (mm), ``rotary`` (False),
+    ``cut_formats`` (``("dxf", "svg")``).  ``ctx.results["cut"]`` holds the cut-list dict
+    (``"cutlist"``), the written file names (``"files"``) and each tube's
+    :class:`~catr_fab.pattern.CutSheet` (``"sheets"``, keyed ``<segment>-<tube>``).
+    """
+    from .io.cutlist import write_cut
+
+    files, data, plan = write_cut(
+        ctx.robot, ctx.out, formats=tuple(ctx.options.get("cut_formats") or ("dxf", "svg")),
+        mode=ctx.options.get("cut_mode") or "outline", kerf=ctx.options.get("kerf"),
+        rotary=bool(ctx.options.get("rotary", False)))
+    ctx.results["cut"] = {"cutlist": data, "files": [f.name for f in files],
+                          "sheets": {t.sheet.name: t.sheet for t in plan.tubes}}
+    return files
+
+
+def stage_verification(ctx: BuildContext) -> list[Path]:
+    """Expected push/pull sweeps per segment, workspace and Table IV numbers (issue 6).
+
+    Writes ``sweep-<segment>.csv`` (SPEC §7 bench protocol, format in
+    :mod:`catr_fab.verification`) and ``verification.json``.  ``ctx.results["verification"]``
+    holds the sweep summary, ``ctx.results["workspace"]`` a quick voxel volume (50k seeded
+    samples; the converged two-method study is in benchmarks/README.md) and
+    ``ctx.results["statics"]`` Table IV beside the force-held model with the calibrated ``EI``.
+    """
+    from .io.atomic import write_text
+    from .io.csvio import write_rows
+    from .kinematics import RobotModel
+    from .statics import TABLE_IV_EI_FIT, table_iv_fast
+    from .verification import PAPER_MEAN_ERROR, expected_rows
+    from .workspace import PAPER_VOLUME_CM3, sample_tips, volumes
+
+    model = RobotModel.from_design(ctx.robot)
+    files = []
+    sweeps = []
+    for j, seg in enumerate(model.segments):
+        header, rows = expected_rows(model, [j])
+        path = ctx.out / f"sweep-{seg.name}.csv"
+        write_text(path, write_rows(header, rows))
+        files.append(path)
+        peak_push = max(rows, key=lambda r: r[1])
+        peak_pull = min(rows, key=lambda r: r[1])
+        sweeps.append({"segment": seg.name, "file": path.name, "rows": len(rows),
+                       "tip_at_Dp_max": peak_push[2:5], "tip_at_Dp_min": peak_pull[2:5],
+                       "frame": "segment base frame"})
+    ctx.results["verification"] = {"sweeps": sweeps, "paper_mean_error": PAPER_MEAN_ERROR,
+                                   "protocol": "D_p 0 -> 2 -> -2 -> 0 mm in 0.1 mm steps, each segment alone"}
+    P, _ = sample_tips(model, 50_000, seed=0)
+    ws = volumes(P, hull=False)  # the hull's scipy.spatial import alone would cost ~0.5 s
+    ws.update(paper_cm3=PAPER_VOLUME_CM3, q_p="as designed (paper: inactive)",
+              note="quick voxel estimate (50k samples); converged hull/voxel study in benchmarks/README.md")
+    ctx.results["workspace"] = ws
+    statics = None
+    if ctx.robot.name == "paper-dual-segment":  # Table IV was measured on this design only
+        rows = table_iv_fast(ctx.robot.segments[0], TABLE_IV_EI_FIT, mode="force")
+        statics = {"table_iv": rows, "EI_fit": TABLE_IV_EI_FIT, "mode": "force-held F_A, elastica",
+                   "note": ("Table IV is the paper's bench data for its proximal segment; EI calibrated "
+                            "to it (the spine-only I_bend model predicts 20-40 mm: see benchmarks/README.md)")}
+    ctx.results["statics"] = statics
+    data = {k: ctx.results[k] for k in ("verification", "workspace", "statics")}
+    path = ctx.out / "verification.json"
+    write_text(path, _json(data))
+    files.append(path)
+    return files
+
+
 def stage_report(ctx: BuildContext) -> list[Path]:
     from .report.render import render_report
 
@@ -85,10 +155,52 @@ def stage_report(ctx: BuildContext) -> list[Path]:
     return [ctx.out / "report.html"]
 
 
+def stage_mesh(ctx: BuildContext) -> list[Path]:
+    """Meshes ``<segment>-<tube>.<fmt>`` and ``assembly.glb`` (issue 4; SPEC §8).
+
+    Options: ``chord`` (mm, default :data:`catr_fab.mesh.DEFAULT_CHORD`), ``mesh_formats``
+    (default ``("stl", "3mf", "glb")``).  ``ctx.results["mesh"]`` holds the summary (with
+    seconds) and the :class:`~catr_fab.mesh.TubeMesh` objects (``"meshes"``) for inspection.
+    """
+    from .io.meshfiles import FORMATS, write_robot_meshes
+
+    files, meshes, summary = write_robot_meshes(
+        ctx.robot, ctx.out, formats=tuple(ctx.options.get("mesh_formats") or FORMATS),
+        chord=ctx.options.get("chord"))
+    ctx.results["mesh"] = {"summary": summary, "meshes": meshes}
+    return files
+
+
+def stage_inspect(ctx: BuildContext) -> list[Path]:
+    """``inspection.json``: every tube mesh against the analytic integrals (issue 4; SPEC §8).
+
+    The in-memory meshes are inspected — the exact arrays the 3MF holds (STL/GLB round them to
+    float32, which moves the volume by < 1e-6 relative; tests/test_inspect.py).  Timings stay
+    out of the file so that the same design gives the same bytes.
+    """
+    from .inspection import inspect_tube
+    from .io.atomic import write_text
+
+    summary = ctx.results["mesh"]["summary"]
+    tubes = {}
+    for seg, which, _tube in ctx.robot.tubes():
+        tubes[f"{seg.name}-{which}"] = inspect_tube(seg, which, summary["chord"])
+    data = {"design": ctx.robot.name, "chord": summary["chord"], "units": "mm",
+            "passed": all(t["passed"] for t in tubes.values()), "tubes": tubes}
+    ctx.results["inspect"] = data
+    path = ctx.out / "inspection.json"
+    write_text(path, _json(data))
+    return [path]
+
+
 #: ``(name, function)`` in pipeline order.
 STAGES: list[tuple[str, Callable[[BuildContext], list[Path]]]] = [
     ("analyse", stage_analyse),
     ("kinematics", stage_kinematics),
+    ("cut", stage_cut),
+    ("verification", stage_verification),
+    ("mesh", stage_mesh),
+    ("inspect", stage_inspect),
 ]
 
 #: Stages that consume every other stage's results; they run after :data:`STAGES`.

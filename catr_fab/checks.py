@@ -13,12 +13,14 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+import numpy as np
+
 from . import tolerances
 from .design import Robot, Segment, Tube, table1_violations
 from .kinetostatics import max_angles
 from .sections import neutral_offset
 
-__all__ = ["Check", "design_checks", "spine_strain", "LEVELS"]
+__all__ = ["Check", "design_checks", "spine_strain", "spine_fibre_distance", "LEVELS"]
 
 LEVELS = ("error", "warning", "info")
 
@@ -37,20 +39,44 @@ class Check:
         return asdict(self)
 
 
+def spine_fibre_distance(R_o, R_i, beta):
+    """Distance from the spine's neutral layer to its farthest fibre, ``c`` (mm; vectorised).
+
+    The spine is the sector ``R_i ≤ r ≤ R_o``, ``|φ| ≤ β/2`` with its neutral layer at
+    ``x = d`` (Eq. 2, SPEC §2).  Its extreme fibres are ``x = R_o`` (``φ = 0``) and the sector
+    edge ``x_min = r_e cos(β/2)``, where ``r_e = R_i`` while ``cos(β/2) ≥ 0`` (``β ≤ π``) and
+    ``r_e = R_o`` beyond (the edge then lies on the far side of the axis, and the outer corner
+    is farthest).  ``c = max(R_o - d, d - x_min)``.  Shared by :func:`spine_strain` and the slit
+    optimiser (:mod:`catr_fab.optimise`), so both use one strain model.
+    """
+    beta = np.asarray(beta, dtype=float)
+    d = neutral_offset(R_o, R_i, beta)
+    half = np.cos(beta / 2.0)
+    x_min = np.where(half >= 0.0, R_i, R_o) * half
+    return np.maximum(R_o - d, d - x_min)
+
+
 def spine_strain(tube: Tube, theta: float, flexure_length: float) -> float:
     """Peak bending strain in the spine at bending angle ``theta`` (dimensionless).
 
     Strain model (stated in every message that uses it): the curvature ``κ = θ / L_f`` is
     uniform over the flexure length ``L_f`` (the patterned length, the paper's constant-curvature
     Assumption 1), and each tube's neutral layer — its spine centroid at ``d`` (Eq. 2) — is
-    inextensible (Eq. 3), so the fibre farthest from it, at ``max(R_o - d, d - R_i cos(β/2))``,
-    carries ``ε = κ · c``.  If the bending concentrates at the slits (the webs between them being
+    inextensible (Eq. 3), so the fibre farthest from it, at ``c = max(R_o - d, d - x_min)``
+    (:func:`spine_fibre_distance`; ``x_min = R_i cos(β/2)`` for ``β ≤ π``), carries
+    ``ε = κ · c``.  If the bending concentrates at the slits (the webs between them being
     stiffer), the true strain is higher by about ``L / (N (d_h + d_s))``; the check is therefore
     a lower bound.
+
+    The slit optimiser (:mod:`catr_fab.optimise`, physical formulation) bounds exactly this
+    quantity at the slit-limited angle ``θ_U`` by the tube material's ``strain_limit``.  Because
+    ``ε`` is linear in ``θ`` the bound reads ``θ_U ≤ ε_lim L / c(β)``: for annealed SS304
+    (0.11 %) and the paper's 0.1 mm walls (``c ≥`` about half the wall) that is ≈ 38°, while
+    Table I's slit bounds force ``θ_U`` ≳ 57°, so no annealed-SS304 design exists inside Table I;
+    the paper's own Table III design strains its spines ≈ 0.6–0.7 % at ``θ_U``.
     """
     s = tube.slits
-    d = float(neutral_offset(tube.R_o, tube.R_i, s.beta))
-    c = max(tube.R_o - d, d - tube.R_i * math.cos(s.beta / 2.0))
+    c = float(spine_fibre_distance(tube.R_o, tube.R_i, s.beta))
     return theta / flexure_length * c
 
 

@@ -53,8 +53,10 @@ def _emit_json(data) -> None:
 def _cmd_analyse(args) -> int:
     from .analysis import analyse
 
+    from .fabrication import fabrication_checks
+
     robot = _load(args)
-    result = analyse(robot)
+    result = analyse(robot, extra_checks=fabrication_checks(robot))
     if args.json:
         _emit_json(result)
         return 0
@@ -113,6 +115,224 @@ def _cmd_fk(args) -> int:
         sys.stdout.write("x,y,z,nx,ny,nz\n")
         for r in rows:
             sys.stdout.write(",".join(f"{r[k]:.6f}" for k in ("x", "y", "z", "nx", "ny", "nz")) + "\n")
+    return 0
+
+
+# ----------------------------------------------------------------------------------- ik
+
+
+def _cmd_ik(args) -> int:
+    """Inverse kinematics of a targets CSV (SPEC §8 ``ik`` keys; per-target ``seconds``)."""
+    import numpy as np
+
+    from .io.csvio import read_columns
+    from .kinematics import RobotModel
+
+    robot = _load(args)
+    model = RobotModel.from_design(robot)
+    cols = read_columns(args.targets, ("x", "y", "z"), ("nx", "ny", "nz"))
+    P = np.column_stack([cols[c] for c in ("x", "y", "z")])
+    N = np.column_stack([cols[c] for c in ("nx", "ny", "nz")]) if "nx" in cols else None
+    if args.method == "ga":
+        from .ik import solve_ga
+
+        res = solve_ga(model, P, N, path=args.path)
+    else:
+        from .ik import solve_fast
+
+        res = solve_fast(model, P, N, path=args.path)
+    rows = res.rows()
+    unreachable = [k for k, r in enumerate(rows) if not r["reachable"]]
+    if unreachable and res.method == "fast":
+        print(f"catr-fab ik: {len(unreachable)} target(s) not reachable (rows {', '.join(map(str, unreachable[:10]))}"
+              f"{' …' if len(unreachable) > 10 else ''}); the closest pose found is returned", file=sys.stderr)
+    if args.json:
+        _emit_json({"design": robot.name, "method": res.method, "path": bool(args.path),
+                    "units": "mm, rad; direction_error in rad", "solutions": rows})
+    else:
+        head = list(model.columns) + ["position_error", "direction_error", "seconds", "reachable"]
+        sys.stdout.write(",".join(head) + "\n")
+        for r in rows:
+            sys.stdout.write(",".join("" if r[h] is None else (str(int(r[h])) if h == "reachable" else f"{r[h]:.9g}")
+                                      for h in head) + "\n")
+    return 0
+
+
+# ------------------------------------------------------------------------------- verify
+
+
+def _cmd_verify(args) -> int:
+    """Measured vs model tip positions of the push/pull sweep (SPEC §7, §8 ``verify`` keys)."""
+    from .errors import InputError
+    from .kinematics import RobotModel
+    from .verification import SWEEP_COLUMNS, compare, expected_rows
+
+    robot = _load(args)
+    model = RobotModel.from_design(robot)
+    if not args.measured and not args.write_expected:
+        raise InputError("verify needs --measured CSV and/or --write-expected CSV")
+    if args.write_expected:
+        from .io.atomic import write_text
+        from .io.csvio import write_rows
+
+        header, rows = expected_rows(model)
+        write_text(args.write_expected, write_rows(header, rows))
+        if not args.measured:
+            sys.stdout.write(f"wrote {args.write_expected} ({len(rows)} rows)\n")
+            return 0
+    from .io.csvio import read_columns
+
+    measured = read_columns(args.measured, SWEEP_COLUMNS, tuple(model.columns))
+    result = compare(model, measured)
+    if args.json:
+        _emit_json({"design": robot.name, **result})
+    else:
+        for s in result["segments"]:
+            sys.stdout.write(f"{s['name']}: mean {s['mean_error']:.3f} mm, max {s['max_error']:.3f} mm, "
+                             f"{s['error_percent_of_length']:.1f} % of the segment length ({s['rows']} rows)\n")
+    return 0
+
+
+# ---------------------------------------------------------------------------------- cut
+
+
+def _cmd_cut(args) -> int:
+    from .io.cutlist import parse_formats, write_cut
+
+    robot = _load(args)
+    formats = parse_formats(args.format)
+    if args.kerf is not None and not (args.kerf >= 0 and math.isfinite(args.kerf)):
+        from .errors import InputError
+
+        raise InputError(f"--kerf = {args.kerf!r} mm: must be a non-negative finite width")
+    files, data, _plan = write_cut(robot, Path(args.output), formats=formats, mode=args.mode,
+                                   kerf=args.kerf, rotary=args.rotary)
+    if args.json:
+        _emit_json({"design": robot.name, "files": [str(f) for f in files],
+                    "errors": data["errors"], "warnings": data["warnings"]})
+    else:
+        sys.stdout.write(f"wrote {len(files)} files into {args.output} "
+                         f"({data['errors']} fabrication errors, {data['warnings']} warnings; see cutlist.json)\n")
+    return 0
+
+
+# --------------------------------------------------------------------------- mesh, inspect
+
+
+def _cmd_mesh(args) -> int:
+    from .io.meshfiles import parse_formats, write_robot_meshes
+
+    robot = _load(args)
+    formats = parse_formats(args.format)
+    files, _meshes, summary = write_robot_meshes(robot, Path(args.output), formats=formats, chord=args.chord)
+    if args.json:
+        _emit_json({"design": robot.name, "files": [str(f) for f in files], **summary})
+    else:
+        tri = sum(t["triangles"] for t in summary["tubes"])
+        sys.stdout.write(f"wrote {len(files)} files into {args.output} ({len(summary['tubes'])} tubes, "
+                         f"{tri} triangles, chord {summary['chord']:g} mm)\n")
+    return 0
+
+
+def _cmd_inspect(args) -> int:
+    from .errors import InputError
+    from .inspection import inspect_mesh, tube_reference
+    from .io.meshfiles import read_mesh
+
+    V, F = read_mesh(args.mesh)
+    reference = None
+    name = args.tube
+    if args.design is not None and name is None:
+        name = Path(args.mesh).stem          # <segment>-<tube>.<fmt> as `catr-fab mesh` writes
+    if name is not None:
+        robot = _load(args)
+        seg_name, _, which = name.rpartition("-")
+        try:
+            segment = robot.segment(seg_name)
+            if which not in ("outer", "inner"):
+                raise KeyError(which)
+        except KeyError:
+            names = ", ".join(f"{s.name}-{w}" for s, w, _ in robot.tubes())
+            raise InputError(f"--tube {name!r}: not a tube of design {robot.name!r} (one of {names})") from None
+        reference = tube_reference(segment, which)
+    slits = "all" if args.all_slits else "ends"
+    result = inspect_mesh(V, F, reference, slits=slits)
+    result = {"mesh": str(args.mesh), **result}
+    if args.json:
+        _emit_json(result)
+    else:
+        sys.stdout.write(f"{args.mesh}: watertight {result['watertight']}, genus {result['genus']}, "
+                         f"volume {result['volume']:.6g} mm³\n")
+        if result["relative_error"] is not None:
+            rel = result["relative_error"]
+            parts = [f"volume {rel['volume']:+.2e}", f"annulus I {rel['sections']['annulus']['I']:+.2e}"]
+            parts += [f"spine {k} {v:+.2e}" for k, v in rel["sections"]["spine"].items()]
+            verdict = "PASS" if result["passed"] else "FAIL"
+            sys.stdout.write(f"vs analytic ({reference.name}, tolerance {result['tolerance']:g}): {verdict}\n  "
+                             + "\n  ".join(parts) + "\n")
+    if args.strict and result["passed"] is False:
+        return 1
+    return 0
+
+
+# ----------------------------------------------------------------------------- optimise
+
+
+def _cmd_optimise(args) -> int:
+    """Trace the slit-design front of every segment and write the chosen design (SPEC §5, §8)."""
+    from .io.atomic import write_bytes, write_text
+    from .io.csvio import write_rows
+    from .io.design_toml import dumps_design
+    from .optimise import CSV_COLUMNS, csv_rows, optimise_robot, parse_pick
+    from .optimise.figure import front_figure
+
+    robot = _load(args)
+    pick = parse_pick(args.pick)
+    quiet = args.quiet or args.json or not sys.stderr.isatty()
+    live = progress = None
+    if not quiet:
+        from rich.progress import Progress
+
+        live = Progress(transient=True)
+        live.start()
+        tasks = {}
+
+        def progress(k, done, total):
+            if k not in tasks:
+                tasks[k] = live.add_task(f"{robot.segments[k].name}: tracing the front", total=total)
+            live.update(tasks[k], completed=done)
+
+    try:
+        result = optimise_robot(robot, args.formulation, pick=pick, material=args.material,
+                                kerf=args.kerf, max_points=args.points, theta_max=args.theta_max,
+                                progress=progress)
+    finally:
+        if live is not None:
+            live.stop()
+    out = Path(args.output)
+    rows = [[str(x) if isinstance(x, int) else x for x in row] for row in csv_rows(result)]
+    files = [
+        write_text(out / "pareto.csv", write_rows(CSV_COLUMNS, rows)),
+        write_text(out / "design.toml", dumps_design(result.robot)),
+        write_bytes(out / "front.svg", front_figure(result, "svg")),
+        write_bytes(out / "front.png", front_figure(result, "png")),
+    ]
+    summary = {**result.summary, "files": [f.name for f in files] + ["summary.json"]}
+    files.append(write_text(out / "summary.json", json.dumps(summary, indent=2, ensure_ascii=False) + "\n"))
+    if args.json:
+        _emit_json(summary)
+        return 0
+    for s in summary["segments"]:
+        c = s["chosen"]
+        sys.stdout.write(
+            f"{s['name']}: {s['points']} Pareto designs ({s['schedule']}); chosen #{c['index']} "
+            f"θ_up {c['theta_up_deg']:.1f}° (D_p {c['Dp_for_theta_up']:+.3f} mm), f1 {c['f1']:.4g} mm, "
+            f"f2 {c['f2']:.4g} mm⁻⁴, strain {c['strain_outer']:.3%}/{c['strain_inner']:.3%}\n")
+        for note in s["notes"]:
+            sys.stdout.write(f"  note: {note}\n")
+    for note in summary["notes"]:
+        sys.stdout.write(f"note: {note}\n")
+    sys.stdout.write(f"wrote {', '.join(f.name for f in files)} into {out}\n")
     return 0
 
 
@@ -198,6 +418,44 @@ def _parser() -> argparse.ArgumentParser:
     sp.add_argument("--json", action="store_true", help="JSON with the SPEC §8 keys")
     sp.set_defaults(func=_cmd_analyse)
 
+    sp = sub.add_parser("cut", help="unrolled laser-cut files <segment>-<tube>.dxf/.svg and cutlist.json")
+    design_arg(sp)
+    sp.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
+    sp.add_argument("--format", default="dxf,svg", metavar="LIST", help="comma-separated: dxf,svg (default both)")
+    sp.add_argument("--mode", choices=("outline", "centreline"), default="outline",
+                    help="outline: closed slit contours (default); centreline: open centrelines for one pass "
+                         "whose kerf equals d_s")
+    sp.add_argument("--kerf", type=float, default=None, metavar="MM",
+                    help="beam kerf (mm): outline mode offsets contours inward by kerf/2 (default 0, no "
+                         "compensation); centreline mode checks it equals d_s (default d_s)")
+    sp.add_argument("--rotary", action="store_true",
+                    help="write Y as rotary-axis degrees A = 360 Y/(pi OD) (arcs flattened)")
+    sp.add_argument("--json", action="store_true", help="print a JSON summary")
+    sp.set_defaults(func=_cmd_cut)
+
+    sp = sub.add_parser("mesh", help="3D meshes <segment>-<tube>.stl/.3mf/.glb and assembly.glb")
+    design_arg(sp)
+    sp.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
+    sp.add_argument("--format", default="stl,3mf,glb", metavar="LIST",
+                    help="comma-separated: stl,3mf,glb (default all three)")
+    sp.add_argument("--chord", type=float, default=None, metavar="MM",
+                    help="maximum chord error of the facets on the outer surface, mm (default 1.5e-5, fine "
+                         "enough for the 2e-4 inspection check)")
+    sp.add_argument("--json", action="store_true", help="print a JSON summary")
+    sp.set_defaults(func=_cmd_mesh)
+
+    sp = sub.add_parser("inspect", help="mesh checks (watertight, genus, volume, sections), vs analytic with a design")
+    sp.add_argument("mesh", metavar="MESH", help="mesh file (STL, 3MF, GLB, OBJ, PLY, ...) in the tube frame")
+    sp.add_argument("--design", metavar="DESIGN", default=None,
+                    help="design TOML (default: the embedded paper design when --tube is given)")
+    sp.add_argument("--tube", metavar="SEGMENT-TUBE", default=None,
+                    help="which tube the mesh is, e.g. proximal-outer (default with --design: the file name)")
+    sp.add_argument("--all-slits", action="store_true",
+                    help="measure every slit's through-slit section (default: first, middle, last)")
+    sp.add_argument("--strict", action="store_true", help="exit 1 when the comparison fails")
+    sp.add_argument("--json", action="store_true", help="JSON with the SPEC §8 inspect keys")
+    sp.set_defaults(func=_cmd_inspect)
+
     sp = sub.add_parser("fk", help="forward kinematics of actuation rows")
     design_arg(sp)
     sp.add_argument("--inputs", required=True, metavar="CSV",
@@ -205,12 +463,62 @@ def _parser() -> argparse.ArgumentParser:
     sp.add_argument("--json", action="store_true", help="JSON {poses: [{x,y,z,nx,ny,nz}]}")
     sp.set_defaults(func=_cmd_fk)
 
+    sp = sub.add_parser("ik", help="inverse kinematics of target positions (and pointing directions)")
+    design_arg(sp)
+    sp.add_argument("--targets", required=True, metavar="CSV",
+                    help="CSV with columns x,y,z[,nx,ny,nz] (mm; unit pointing direction O3Z3)")
+    sp.add_argument("--method", choices=("fast", "ga"), default="fast",
+                    help="fast: analytic-Jacobian LM with a global cold start (default); ga: the paper's GA")
+    sp.add_argument("--path", action="store_true",
+                    help="treat the rows as a path: each target warm-starts from the previous solution")
+    sp.add_argument("--json", action="store_true",
+                    help="JSON {method, solutions: [{q_p..thetaM_d, position_error, direction_error, seconds}]}")
+    sp.set_defaults(func=_cmd_ik)
+
+    sp = sub.add_parser("verify", help="measured vs model tip positions of the D_p sweep 0 → 2 → -2 → 0")
+    design_arg(sp)
+    sp.add_argument("--measured", metavar="CSV",
+                    help="CSV segment,Dp,x,y,z[,q_p..thetaM_d]: rows in sweep order, segment index 0 = proximal, "
+                         "tip in the segment's base frame (mm)")
+    sp.add_argument("--write-expected", metavar="CSV",
+                    help="write the expected sweep (every segment, exact inputs) to this CSV")
+    sp.add_argument("--json", action="store_true",
+                    help="JSON {segments: [{name, mean_error, max_error, error_percent_of_length}]}")
+    sp.set_defaults(func=_cmd_verify)
+
+    sp = sub.add_parser("optimise", help="slit optimiser (paper Algorithm 1): Pareto front, chosen design TOML")
+    design_arg(sp)
+    sp.add_argument("-o", "--output", required=True, metavar="DIR",
+                    help="folder for pareto.csv, design.toml, front.svg/.png and summary.json")
+    sp.add_argument("--formulation", choices=("paper", "physical"), default="physical",
+                    help="physical (default): manufacturable necks/webs, stroke and spine strain; "
+                         "paper: the problem exactly as printed")
+    sp.add_argument("--pick", metavar="RULE", default="knee",
+                    help="knee (default) | angle:DEG (stiffest design with θ_up ≥ DEG) | eps:VALUE "
+                         "(Algorithm 1 stage 2 at ε = VALUE ≥ 1)")
+    sp.add_argument("--material", metavar="NAME",
+                    help="use this material for every tube (SS304, SS304-spring, NiTi or a [materials.NAME])")
+    sp.add_argument("--kerf", type=float, default=0.01, metavar="MM",
+                    help="laser kerf: d_s ≥ kerf and every feature ≥ kerf (default 0.01 mm)")
+    sp.add_argument("--theta-max", type=float, metavar="DEG",
+                    help="physical: cap θ_up (e.g. 180, where the slit-closure model is unverified)")
+    sp.add_argument("--points", type=int, default=120, metavar="N",
+                    help="most ε-steps per front (the paper's 0.01 steps when they fit; default 120)")
+    sp.add_argument("--quiet", action="store_true", help="no progress display")
+    sp.add_argument("--json", action="store_true", help="print the JSON summary")
+    sp.set_defaults(func=_cmd_optimise)
+
     sp = sub.add_parser("report", help="the self-contained HTML design report")
     design_arg(sp)
     sp.add_argument("-o", "--output", metavar="DIR", help="folder for report.html (default outputs/<name>/)")
     sp.set_defaults(func=_cmd_report)
 
     return p
+
+
+def _one_line(exc: BaseException) -> str:
+    """The message of ``exc`` on one line (a path or key may carry a newline)."""
+    return " ".join(str(exc).split())
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -230,10 +538,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.func(args)
     except InputError as exc:
-        print(f"catr-fab {args.command}: {exc}", file=sys.stderr)
+        print(f"catr-fab {args.command}: {_one_line(exc)}", file=sys.stderr)
         return 2
     except CatrFabError as exc:
-        print(f"catr-fab {args.command}: {exc}", file=sys.stderr)
+        print(f"catr-fab {args.command}: {_one_line(exc)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("catr-fab: interrupted", file=sys.stderr)

@@ -13,7 +13,7 @@ may therefore waive a Table I bound for a named slit parameter with
 ``table1_waivers = ["theta_s"]`` inside that tube's ``[...slits]`` table.  A waived bound is
 still checked, and a violation is reported by :func:`catr_fab.checks.design_checks` as a
 ``warning`` (check id ``table1-bound``) instead of refusing the file.  Physical rules (positive
-dimensions, ``0 < beta < 2π``, ``0 < theta_s < π/2``, nesting, ``N`` integer, ``n`` odd) can
+dimensions, ``0 < beta < 2π``, ``0 < theta_s < π/2``, nesting, ``N`` integer ≥ 1, ``n`` ∈ {1, 3, 5}) can
 never be waived.
 """
 
@@ -242,7 +242,13 @@ class Robot:
 # ----------------------------------------------------------------------------------- rules
 
 
+class _Range(str):
+    """A ``[min, max]`` already formatted: shown as is, not quoted like a name."""
+
+
 def _fmt(value, unit: str) -> str:
+    if isinstance(value, _Range):
+        return f"{value} {unit}".rstrip()
     if isinstance(value, float):
         text = f"{value:.6g}"
     else:
@@ -287,6 +293,13 @@ def table1_violations(slits: Slits, path: str) -> list[tuple[str, str]]:
 
 def _validate_slits(s: Slits, path: str) -> list[str]:
     p: list[str] = []
+    # N and n first: a derived d_g (L/N - d_s) is only meaningful once N is, so the first line
+    # of the error names the cause.
+    if isinstance(s.N, bool) or not isinstance(s.N, int) or s.N < 1:
+        p.append(_v(f"{path}.N", s.N, "", "must be an integer ≥ 1 (round it; SPEC §4)"))
+    # n ∈ {1, 3, 5} is a hard rule (issue 2: "n odd 1..5"), not a waivable Table I bound.
+    if isinstance(s.n, bool) or not isinstance(s.n, int) or s.n not in (1, 3, 5):
+        p.append(_v(f"{path}.n", s.n, "", "must be an odd integer 1, 3 or 5 (Table I)"))
     for name in ("l_s", "d_g", "d_s", "d_h"):
         value = getattr(s, name)
         if not (value > 0 and math.isfinite(value)):
@@ -296,10 +309,6 @@ def _validate_slits(s: Slits, path: str) -> list[str]:
                     "must lie strictly between 0 (no spine) and 2π (no cut)"))
     if not (0.0 < s.theta_s < math.pi / 2):
         p.append(_v(f"{path}.theta_s", s.theta_s, "rad", "must lie strictly between 0 and π/2"))
-    if isinstance(s.N, bool) or not isinstance(s.N, int) or s.N < 1:
-        p.append(_v(f"{path}.N", s.N, "", "must be an integer ≥ 1 (round it; SPEC §4)"))
-    if isinstance(s.n, bool) or not isinstance(s.n, int) or s.n < 1 or s.n % 2 == 0:
-        p.append(_v(f"{path}.n", s.n, "", "must be an odd integer 1, 3 or 5 (Table I)"))
     for name in s.table1_waivers:
         if name not in TABLE1_BOUNDS:
             p.append(_v(f"{path}.table1_waivers", name, "",
@@ -332,7 +341,7 @@ def _validate_tube(t: Tube, path: str) -> list[str]:
 def _validate_range(value, path: str, unit: str) -> list[str]:
     lo, hi = value
     if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi:
-        return [_v(path, f"[{lo:g}, {hi:g}]", unit, "must be [min, max] with finite min ≤ max")]
+        return [_v(path, _Range(f"[{lo:g}, {hi:g}]"), unit, "must be [min, max] with finite min ≤ max")]
     return []
 
 
@@ -348,13 +357,13 @@ def _validate_segment(seg: Segment, path: str, rules: Rules) -> list[str]:
     if not p:
         lo, hi = seg.stroke
         if not lo <= 0.0 <= hi:
-            p.append(_v(f"{path}.stroke", f"[{lo:g}, {hi:g}]", "mm", "must contain 0 (the straight rest state)"))
+            p.append(_v(f"{path}.stroke", _Range(f"[{lo:g}, {hi:g}]"), "mm", "must contain 0 (the straight rest state)"))
         if max(-lo, hi) >= seg.length:
-            p.append(_v(f"{path}.stroke", f"[{lo:g}, {hi:g}]", "mm",
+            p.append(_v(f"{path}.stroke", _Range(f"[{lo:g}, {hi:g}]"), "mm",
                         f"|D_p| must stay below the patterned length {seg.length:g} mm (Eq. 1)"))
         rlo, rhi = seg.rotation
         if rhi - rlo > TWO_PI + 1e-9:
-            p.append(_v(f"{path}.rotation", f"[{rlo:g}, {rhi:g}]", "rad", "must span at most 2π"))
+            p.append(_v(f"{path}.rotation", _Range(f"[{rlo:g}, {rhi:g}]"), "rad", "must span at most 2π"))
     if not (seg.compliant_length >= 0 and math.isfinite(seg.compliant_length)):
         p.append(_v(f"{path}.compliant_length", seg.compliant_length, "mm", "must be a non-negative finite length"))
     p += _validate_tube(seg.outer, f"{path}.outer")
@@ -387,6 +396,9 @@ def validate_robot(robot: Robot) -> list[str]:
         p.append(_v("rules.min_feature", r.min_feature, "mm", "must be a non-negative finite length"))
     if not robot.segments:
         p.append("segments = []: a design needs at least one [[segments]] block")
+    elif len(robot.segments) > 2:
+        p.append(f"segments = {len(robot.segments)} blocks: catr_fab models one or two segments "
+                 "(the paper's kinematics and the SPEC §8 actuation columns q_p…thetaM_d)")
     seen = set()
     for k, seg in enumerate(robot.segments):
         if seg.name in seen:

@@ -108,7 +108,14 @@ class RobotModel:
 
     @classmethod
     def loads(cls, text: str) -> "RobotModel":
-        return cls.from_dict(json.loads(text).get("model", json.loads(text)))
+        """A model from JSON text: ``kinematics.json`` (under ``"model"``) or a bare model dict."""
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise InputError(f"kinematic model: not valid JSON ({exc})") from None
+        if not isinstance(data, dict):
+            raise InputError("kinematic model: expected a JSON object with \"segments\"")
+        return cls.from_dict(data.get("model", data))
 
 
 @dataclass(frozen=True)

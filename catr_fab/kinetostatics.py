@@ -107,6 +107,8 @@ def tip_position(D_p, theta_M, d_o: float, d_i: float, L: float) -> np.ndarray:
     >>> tip_position(0.0, 0.0, 0.8, 0.6, 30.0).tolist()
     [0.0, 0.0, 30.0]
     """
+    # Broadcast first: L_b depends on D_p only, alpha on both, and np.stack needs equal shapes.
+    D_p, theta_M = np.broadcast_arrays(np.asarray(D_p, dtype=float), np.asarray(theta_M, dtype=float))
     a = arc(D_p, theta_M, d_o, d_i, L)
     radial = a.L_b * one_minus_cos_over(a.theta)
     return np.stack([radial * np.cos(a.alpha), radial * np.sin(a.alpha), a.L_b * sin_over(a.theta)], axis=-1)

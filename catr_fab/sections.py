@@ -33,6 +33,8 @@ __all__ = [
     "bend_moment",
     "annulus_moment",
     "annulus_area",
+    "PolygonMoments",
+    "polygon_moments",
 ]
 
 _SERIES_BELOW = 0.1
@@ -159,4 +161,91 @@ def spine_section(R_o: float, R_i: float, beta: float) -> SpineSection:
         I_bend=float(bend_moment(R_o, R_i, beta)),
         I_axis_x=float(axis_moment_x(R_o, R_i, beta)),
         I_annulus=float(annulus_moment(R_o, R_i)),
+    )
+
+
+# ------------------------------------------------------------------- polygon moments (issue 4)
+
+
+@dataclass(frozen=True, slots=True)
+class PolygonMoments:
+    """Area moments of a planar region up to second order (mm², mm, mm⁴).
+
+    area : mm².  centroid : (2,) mm.  I_xx, I_yy, I_xy : second moments about the centroid,
+    ``∫ (x - x̄)² dA``, ``∫ (y - ȳ)² dA``, ``∫ (x - x̄)(y - ȳ) dA``.
+    """
+
+    area: float
+    centroid: tuple[float, float]
+    I_xx: float
+    I_yy: float
+    I_xy: float
+
+    def central_along(self, direction) -> float:
+        """``∫ s² dA`` about the centroid, ``s`` the coordinate along the unit ``direction``."""
+        c, s = float(direction[0]), float(direction[1])
+        return c * c * self.I_xx + 2.0 * c * s * self.I_xy + s * s * self.I_yy
+
+
+def polygon_moments(rings) -> PolygonMoments:
+    """Area, centroid and central second moments of polygons by Green's theorem (issue 4).
+
+    Each ring contributes with the sign of its orientation (counter-clockwise adds,
+    clockwise subtracts), so pass outer boundaries counter-clockwise and holes clockwise, as
+    shapely's ``orient_polygons`` and manifold3d's ``CrossSection.to_polygons`` give them.
+    For one edge ``(x_i, y_i) → (x_j, y_j)`` with ``c = x_i y_j - x_j y_i``:
+    ``A = Σ c/2``, ``∫x dA = Σ (x_i + x_j) c / 6``,
+    ``∫x² dA = Σ (x_i² + x_i x_j + x_j²) c / 12``,
+    ``∫xy dA = Σ (x_i y_j + 2 x_i y_i + 2 x_j y_j + x_j y_i) c / 24``.
+    The sums are taken about the vertex mean, which keeps the central moments free of the
+    cancellation that moments about a far origin would suffer (``I_bend`` of a spine is ~700×
+    smaller than its ``∫x² dA`` about the tube axis).
+
+    Parameters
+    ----------
+    rings : iterable of (n, 2) float arrays, mm — closed implicitly (last vertex not repeated;
+        a repeated closing vertex is harmless).
+
+    Returns
+    -------
+    PolygonMoments
+
+    Raises
+    ------
+    ValueError
+        When the signed area is not positive (no ring, or all rings clockwise).
+
+    Examples
+    --------
+    >>> m = polygon_moments([np.array([[0, 0], [2, 0], [2, 1], [0, 1]])])
+    >>> float(m.area), m.centroid, float(m.I_xx), float(m.I_yy)    # b h³/12 with b = 2, h = 1
+    (2.0, (1.0, 0.5), 0.6666666666666666, 0.16666666666666666)
+    """
+    arrays = [np.asarray(r, dtype=float).reshape(-1, 2) for r in rings]
+    arrays = [r for r in arrays if len(r) >= 3]
+    if not arrays:
+        raise ValueError("polygon_moments needs at least one ring of three or more vertices")
+    ref = np.concatenate(arrays).mean(axis=0)
+    A = Sx = Sy = Ixx = Iyy = Ixy = 0.0
+    for r in arrays:
+        x = r[:, 0] - ref[0]
+        y = r[:, 1] - ref[1]
+        xj = np.roll(x, -1)
+        yj = np.roll(y, -1)
+        c = x * yj - xj * y
+        A += c.sum() / 2.0
+        Sx += ((x + xj) * c).sum() / 6.0
+        Sy += ((y + yj) * c).sum() / 6.0
+        Ixx += ((x * x + x * xj + xj * xj) * c).sum() / 12.0
+        Iyy += ((y * y + y * yj + yj * yj) * c).sum() / 12.0
+        Ixy += ((x * yj + 2.0 * x * y + 2.0 * xj * yj + xj * y) * c).sum() / 24.0
+    if not A > 0:
+        raise ValueError(f"signed area {A:.6g} mm² is not positive: orient outer rings counter-clockwise")
+    cx, cy = Sx / A, Sy / A
+    return PolygonMoments(
+        area=float(A),
+        centroid=(float(cx + ref[0]), float(cy + ref[1])),
+        I_xx=float(Ixx - A * cx * cx),
+        I_yy=float(Iyy - A * cy * cy),
+        I_xy=float(Ixy - A * cx * cy),
     )

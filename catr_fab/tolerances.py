@@ -13,6 +13,19 @@ __all__ = [
     "RADIAL_GAP_MIN",
     "MIN_FEATURE",
     "GEOMETRY_ABS",
+    "ARC_CHORD",
+    "KERF_MATCH",
+    "MARK_HALF",
+    "IK_POSITION",
+    "IK_DIRECTION",
+    "UNIT_VECTOR",
+    "RETRACT_EPS",
+    "MESH_CHORD",
+    "MESH_SNAP",
+    "MESH_CHECK_REL",
+    "OPTIMISE_MARGIN",
+    "PAPER_BETA_MARGIN",
+    "OPTIMISE_BETA",
 ]
 
 #: Below this bending angle (rad) the arc formulas switch to their series; the series to the
@@ -21,7 +34,7 @@ SMALL_ANGLE = 1e-4
 
 #: Relative mismatch of the slit coupling equation ``(2 l_s - 2 d_h/tan θ_s) n = (2π-β) R_o``
 #: tolerated before a warning: 1e-3 of the cut arc is ≈ 5 µm on the paper's tubes, the order of
-#: a fibre laser's kerf tolerance.  The paper's own design leaves -0.18 µm (3.7e-5).
+#: a fibre laser's kerf tolerance.  The paper's proximal outer tube needs +0.175 µm more arc than it has (3.6e-5).
 COUPLING_REL = 1e-3
 
 #: Relative mismatch of ``N (d_s + d_g) = L`` tolerated before a warning (SPEC §1: Table III
@@ -43,3 +56,72 @@ MIN_FEATURE = 0.02
 #: Absolute tolerance for geometric identities in mm (1 nm): far below any manufacturing
 #: tolerance, far above double-precision round-off on millimetre coordinates.
 GEOMETRY_ABS = 1e-6
+
+#: Default maximum chord error (sagitta, mm) when slit arcs are flattened to polygons (1 nm):
+#: on a d_s/2 ≈ 0.016 mm arc it gives ≈ 45 chords per radian and a slit-area error ≈ 2e-6
+#: relative, below the 1e-5 the mesh sections need; DXF/SVG keep exact arcs regardless.
+ARC_CHORD = 1e-6
+
+#: Largest |kerf - d_s| accepted for a centreline (single-pass) cut, and the smallest
+#: d_s - kerf left for an outline cut (mm): 2 µm is the repeatability of a fibre laser's kerf on
+#: 0.1 mm stainless; a larger mismatch changes the slit width, and θ_U ∝ d_s, by > 6 % at
+#: d_s = 0.0317 mm.
+KERF_MATCH = 0.002
+
+#: Half-length of the engraved fiducial tick across the spine centreline (mm): 0.2 mm is
+#: visible under an assembly loupe and stays inside the spine of the paper's tubes.
+MARK_HALF = 0.2
+
+#: IK success: tip position within 0.1 µm (mm) of the target — ten times tighter than the
+#: acceptance bar of issue 6 (1 µm), far below any tube or tracker accuracy; the LM iterates to
+#: a thousandth of it because Newton steps converge quadratically (one extra step).
+IK_POSITION = 1e-4
+
+#: IK success: pointing direction within 1e-6 rad (5.7e-5°) of the target — 170× tighter than
+#: the acceptance bar (0.01°); same reasoning as IK_POSITION.
+IK_DIRECTION = 1e-6
+
+#: A target direction (nx, ny, nz) must have unit length to this tolerance: CSV files written
+#: with 6 significant digits give |n| - 1 ≈ 1e-6; a larger error is a wrong column, not rounding.
+UNIT_VECTOR = 1e-3
+
+#: Upper bound of ``q_j`` on the retracted IK branch (mm): ``q_j < 0`` is retracted and
+#: ``q_j = 0`` is not (SPEC §6), so the branch stops 1 pm short of 0, a position error far
+#: below IK_POSITION.
+RETRACT_EPS = 1e-9
+
+#: Default mesh resolution: maximum chord error (sagitta) on a tube's outer surface, mm
+#: (15 nm; issue 4).  A faceted arc of angular step Δφ = √(8 chord/R) loses ≈ Δφ²/6 of area and
+#: ≈ Δφ²/3 of the spine's second moments, so on the smallest paper tube (R_o = 0.4 mm) this
+#: gives ≈ 1e-4 relative error in I_bend — half the 2e-4 the inspection check allows — and
+#: ≈ 5e-5 on R_o = 0.85 mm.  Far finer than fabrication needs, on purpose: the check must mean
+#: something.
+MESH_CHORD = 1.5e-5
+
+#: Slit-outline vertices closer than this to a mesh column line are moved onto it (mm; 20 nm):
+#: it keeps distinct mesh vertices ≥ 20 nm apart, above float32's spacing at 100 mm
+#: (7.6 nm) so a binary STL keeps every vertex, and moves the outline by less than the chord.
+MESH_SNAP = 2e-5
+
+#: Relative tolerance of the mesh-vs-analytic inspection (issue 4 "Done when").
+MESH_CHECK_REL = 2e-4
+
+#: The slit optimiser keeps every physical inequality this far inside its limit (mm for
+#: features, relative for the stroke and strain caps): 1 pm, far below any tolerance that
+#: matters, far above the round-off of writing a design with ``repr`` floats and reading it
+#: back, so a written optimum never fails a check by one ulp.
+OPTIMISE_MARGIN = 1e-9
+
+#: The paper formulation's β ≤ 2π is closed at 2π minus this (rad), because a tube with
+#: β = 2π has no cut and d = 0 (θ_U infinite).  1 mrad leaves 0.85 µm of cut arc on the
+#: proximal outer tube: the point is to show where the printed problem runs, not to cut it.
+PAPER_BETA_MARGIN = 1e-3
+
+#: Resolution to which the optimiser's zoom locates the spine angles (rad): 1e-8 rad moves
+#: f1 and f2 by ≈ 1e-8 relative, far inside the 1e-3 / 0.5 % acceptance bars.
+OPTIMISE_BETA = 1e-8
+
+#: Chord error (sagitta, mm) when slit arcs must be flattened for a rotary-degree file (arcs do
+#: not survive the anisotropic Y scaling): 0.1 µm is a tenth of issue 3's 1 µm drawing tolerance
+#: and keeps a 74-slit file at ≈ 25k vertices instead of ≈ 300k at the 1 nm default.
+ROTARY_CHORD = 1e-4

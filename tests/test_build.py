@@ -65,6 +65,9 @@ def test_two_builds_give_identical_manifests(built, tmp_path):
 
 
 def test_failing_stage_leaves_previous_output_untouched(tmp_path, monkeypatch):
+    # The swap logic does not depend on which stages run: use the cheap ones to stay fast.
+    monkeypatch.setattr(build, "STAGES", [("analyse", build.stage_analyse)])
+    monkeypatch.setattr(build, "FINAL_STAGES", [])
     dest = tmp_path / "paper"
     run_build(load_design(None), dest)
     before = {p.name: p.read_bytes() for p in dest.iterdir()}

@@ -22,7 +22,7 @@ def read_columns(path: str | Path, required: tuple[str, ...], optional: tuple[st
     """
     p = Path(path)
     try:
-        text = p.read_text("utf-8")
+        text = p.read_text("utf-8-sig")  # a BOM (spreadsheet export) is not part of the header
     except FileNotFoundError:
         raise InputError(f"{p}: CSV file not found") from None
     except (OSError, UnicodeDecodeError) as exc:

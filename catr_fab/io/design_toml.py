@@ -11,6 +11,7 @@ holds exactly (SPEC §4, §8).
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -53,7 +54,7 @@ def load_design(path: str | Path | None = None) -> Robot:
         return loads_design(default_design_text(), source=f"<embedded {DEFAULT_DESIGN_NAME}>")
     p = Path(path)
     try:
-        text = p.read_text("utf-8")
+        text = p.read_text("utf-8-sig")  # tolerate an editor's BOM; tomllib rejects it
     except FileNotFoundError:
         raise InputError(f"{p}: design file not found") from None
     except IsADirectoryError:
@@ -77,7 +78,7 @@ class _Collector:
             self.add(f"{path} = {_show(data)}: must be a table")
             return None
         for key in sorted(set(data) - allowed):
-            self.add(f"{path}.{key} = {_show(data[key])}: unknown key (allowed: {', '.join(sorted(allowed))})")
+            self.add(f"{path}.{_key(key)} = {_show(data[key])}: unknown key (allowed: {', '.join(sorted(allowed))})")
         for key in sorted(required - set(data)):
             self.add(f"{path}.{key}: missing (required)")
         return data
@@ -124,6 +125,14 @@ class _Collector:
         return value
 
 
+_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+
+
+def _key(key: str) -> str:
+    """A key as TOML would spell it: quoted (escapes visible) unless bare, so a message stays one line."""
+    return key if _BARE_KEY.match(key) else _toml_value(key)
+
+
 def _show(value: Any) -> str:
     text = repr(value) if isinstance(value, str) else str(value)
     if isinstance(value, dict):
@@ -139,7 +148,7 @@ def _materials(data: Any, c: _Collector) -> dict[str, Material]:
         c.add(f"materials = {_show(data)}: must be a table of [materials.NAME] tables")
         return table
     for name, entry in data.items():
-        path = f"materials.{name}"
+        path = f"materials.{_key(name)}"
         entry = c.table(entry, path, _MATERIAL, {"E", "strain_limit"})
         if entry is None:
             continue
@@ -164,6 +173,10 @@ def _slits(data: Any, path: str, length: float, c: _Collector) -> Slits | None:
         d_g = c.number(d, "d_g", path, "mm")
     else:
         d_g = length / N - d_s if N >= 1 and math.isfinite(length) else math.nan
+        if d_g <= 0:
+            # The user did not write d_g: name the N that made it impossible.
+            c.add(f"{path}.N = {N}: leaves no gap between slits, d_g = L/N - d_s = {d_g:.4g} mm ≤ 0 "
+                  f"(d_g omitted, so derived; SPEC §8)")
     waivers = d.get("table1_waivers", [])
     if not isinstance(waivers, list) or not all(isinstance(w, str) for w in waivers):
         c.add(f"{path}.table1_waivers = {_show(waivers)}: must be a list of parameter names")
@@ -262,6 +275,9 @@ def loads_design(text: str, source: str = "<design>") -> Robot:
     return Robot(name=name, segments=tuple(segments), rules=rules, materials=materials)
 
 
+_ESCAPES = {"\n": "\\n", "\t": "\\t", "\r": "\\r", "\b": "\\b", "\f": "\\f"}
+
+
 def _toml_value(value: Any) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
@@ -270,7 +286,19 @@ def _toml_value(value: Any) -> str:
     if isinstance(value, float):
         return repr(value)
     if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        # TOML basic string: escape backslash, quote and every control character (a raw newline
+        # or tab in a description would otherwise make the written file unreadable).
+        out = []
+        for ch in value:
+            if ch in ('"', "\\"):
+                out.append("\\" + ch)
+            elif ch in _ESCAPES:
+                out.append(_ESCAPES[ch])
+            elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+                out.append(f"\\u{ord(ch):04X}")
+            else:
+                out.append(ch)
+        return '"' + "".join(out) + '"'
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     raise TypeError(type(value))
@@ -287,7 +315,7 @@ def dumps_design(robot: Robot) -> str:
         lines += ["[rules]", f"radial_gap = {robot.rules.radial_gap!r}",
                   f"min_feature = {robot.rules.min_feature!r}", ""]
     for key, m in sorted(custom.items()):
-        lines += [f"[materials.{key}]", f"E = {m.E!r}", f"strain_limit = {m.strain_limit!r}",
+        lines += [f"[materials.{_key(key)}]", f"E = {m.E!r}", f"strain_limit = {m.strain_limit!r}",
                   f"description = {_toml_value(m.description)}", ""]
     for seg in robot.segments:
         lines += ["[[segments]]", f"name = {_toml_value(seg.name)}", f"length = {seg.length!r}",

@@ -1,0 +1,145 @@
+"""Benchmark of the cut-tube mesher and its inspection (issue 4).
+
+Run as ``python benchmarks/bench_mesh.py [--quick]``; prints Markdown tables:
+
+1. meshing the four tubes of the paper design at the default chord: seconds (best and median of
+   repeats), triangles, peak memory;
+2. the convergence of every inspected quantity against SPEC §2 over four resolutions (chord ÷ 4
+   each step, i.e. the angular step halves), with the observed order.
+
+Peak memory: ``tracemalloc`` peak (numpy and Python allocations) and the process's maximum
+resident set size; manifold3d's C++ heap is only in the latter.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import resource
+import statistics
+import sys
+import time
+import tracemalloc
+
+import numpy as np
+
+
+def _rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def bench_meshing(robot, repeats: int) -> None:
+    from catr_fab.mesh import DEFAULT_CHORD, _tube_mesh_cached, robot_meshes
+
+    robot_meshes(robot, chord=1e-3)                     # warm imports and caches of pattern.py
+    rows = []
+    for validate in (True, "manifold"):
+        times = []
+        for _ in range(repeats):
+            _tube_mesh_cached.cache_clear()
+            t = time.perf_counter()
+            meshes = robot_meshes(robot, validate=validate)
+            times.append(time.perf_counter() - t)
+        rows.append((validate, min(times), statistics.median(times), meshes))
+    _tube_mesh_cached.cache_clear()
+    rss0 = _rss_mb()
+    tracemalloc.start()
+    meshes = robot_meshes(robot)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    rss1 = _rss_mb()
+
+    print(f"### Meshing the paper design, default chord {DEFAULT_CHORD:g} mm ({repeats} repeats)\n")
+    print("| validation | best s | median s |")
+    print("|---|---:|---:|")
+    names = {True: "topology (numpy, default)", "manifold": "topology + manifold3d.Manifold"}
+    for validate, best, med, _ in rows:
+        print(f"| {names[validate]} | {best:.2f} | {med:.2f} |")
+    print()
+    print("| tube | segments/turn | max Δφ (rad) | triangles | vertices | genus |")
+    print("|---|---:|---:|---:|---:|---:|")
+    total = 0
+    for name, m in meshes.items():
+        total += m.n_triangles
+        print(f"| {name} | {m.segments_per_turn} | {m.info['angular_step_max']:.4f} | {m.n_triangles:,} | "
+              f"{len(m.vertices):,} | {m.genus} |")
+    print(f"| **all four** | | | **{total:,}** | | |")
+    print(f"\nPeak memory while meshing all four: tracemalloc {peak / 2**20:.0f} MB; "
+          f"process max RSS {rss1:.0f} MB (was {rss0:.0f} MB before).\n")
+
+
+def bench_files_and_inspection(robot) -> None:
+    from catr_fab.inspection import inspect_mesh, tube_reference
+    from catr_fab.io.meshfiles import FORMATS, mesh_bytes
+    from catr_fab.mesh import tube_mesh
+
+    print("### Writing and inspecting one tube (proximal-inner, the largest)\n")
+    seg = robot.segments[0]
+    m = tube_mesh(seg, "inner")
+    print("| step | seconds | bytes |")
+    print("|---|---:|---:|")
+    for fmt in FORMATS:
+        t = time.perf_counter()
+        b = mesh_bytes(fmt, m.vertices, m.faces, m.name)
+        print(f"| write {fmt} | {time.perf_counter() - t:.2f} | {len(b):,} |")
+    t = time.perf_counter()
+    inspect_mesh(m.vertices, m.faces, tube_reference(seg, "inner"))
+    print(f"| inspect (3 slits) | {time.perf_counter() - t:.2f} | |\n")
+
+
+def bench_convergence(robot, chords) -> None:
+    from catr_fab.inspection import inspect_mesh, tube_reference
+    from catr_fab.mesh import build_tube_mesh, tube_region
+    from catr_fab import pattern
+
+    keys = ("volume", "area", "neutral_offset", "I_lateral", "I_bend", "annulus I")
+    print("### Convergence against SPEC §2 (relative error, mesh − analytic)\n")
+    print("Chord ÷ 4 per row halves the angular step Δφ; 'order' is log(e_prev/e)/log(Δφ_prev/Δφ) "
+          "with the spine's Δφ for the spine quantities and the mean Δφ for volume and annulus.\n")
+    for seg, which, tube in robot.tubes():
+        print(f"**{seg.name}-{which}** (R_o = {tube.R_o:g} mm, N = {tube.slits.N})\n")
+        print("| chord mm | seg/turn | triangles | " + " | ".join(keys) + " |")
+        print("|---:|---:|---:|" + "---:|" * len(keys))
+        prev = None
+        orders = []
+        for chord in chords:
+            region = tube_region(tube, seg.length, chord)
+            m = build_tube_mesh(tube.R_o, tube.R_i, pattern.tube_total_length(tube, seg.length), tube.base_length,
+                                region, tube.slits.pitch, tube.slits.N, chord=chord,
+                                spine_angle=0.0 if which == "outer" else math.pi, name=f"{seg.name}-{which}")
+            res = inspect_mesh(m.vertices, m.faces, tube_reference(seg, which), slits=[tube.slits.N // 2])
+            rel = res["relative_error"]
+            e = [rel["volume"], *(rel["sections"]["spine"][k] for k in keys[1:5]), rel["sections"]["annulus"]["I"]]
+            steps = [2 * math.pi / m.segments_per_turn] + [m.info["spine_step"]] * 4 + [2 * math.pi / m.segments_per_turn]
+            print(f"| {chord:.3g} | {m.segments_per_turn} | {m.n_triangles:,} | " + " | ".join(f"{x:+.2e}" for x in e) + " |")
+            if prev is not None:
+                orders.append([math.log(abs(pe) / abs(x)) / math.log(ps / s) for pe, x, ps, s in zip(prev[0], e, prev[1], steps)])
+            prev = (e, steps)
+        for j, o in enumerate(orders):
+            print(f"| order {j + 1}→{j + 2} | | | " + " | ".join(f"{x:.2f}" for x in o) + " |")
+        print()
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="one repeat, coarser convergence table")
+    args = ap.parse_args(argv)
+    from catr_fab.io.design_toml import load_design
+    from catr_fab.mesh import DEFAULT_CHORD
+
+    robot = load_design(None)
+    import manifold3d  # noqa: F401
+    from importlib.metadata import version
+
+    print(f"manifold3d {version('manifold3d')}, trimesh {version('trimesh')}, shapely {version('shapely')}, "
+          f"numpy {np.__version__}, Python {sys.version.split()[0]}\n")
+    bench_meshing(robot, 1 if args.quick else 5)
+    bench_files_and_inspection(robot)
+    c = DEFAULT_CHORD
+    chords = (16 * c, 4 * c, c) if args.quick else (16 * c, 4 * c, c, c / 4)
+    bench_convergence(robot, chords)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,243 @@
+"""Fabrication checks measured on the cut-pattern geometry (issue 3 item 6; SPEC §4).
+
+Unlike :func:`catr_fab.checks.design_checks`, which follow from the slit parameters, these
+*measure* the shapely polygons that :mod:`catr_fab.pattern` builds (arcs flattened with vertices
+on the arcs, so distances between straight edges are exact and distances involving arcs are
+over-estimated by at most the chord error, :data:`FAB_CHORD`):
+
+- ``fab-slit-width``: width of every slit across the top plateau at the anti-spine
+  ``u = π R_o`` (the middle of a plateau for odd ``n``), vs ``d_s`` and vs the kerf;
+- ``fab-web``: the thinnest material between adjacent slits, ``min distance(slit k, slit k+1)``;
+  closed form ``(d_s + d_g) - d_h - d_s`` because the undercut plateaus overlap in ``u``;
+- ``fab-neck``: the thinnest tenon neck, the material width between the round corners at the
+  feet of a tenon's two flanks (measured along the plateau lines ``v_k ± d_h/2``), closed form
+  ``l_s - 2 d_h/tan θ_s - d_s``;
+- ``fab-spine``: the uncut spine across the seam, ``min u + (2π R_o - max u)`` on the outer
+  surface (closed form ``β R_o``), reported also on the inner surface (``× R_i/R_o``, the
+  narrower one, which is compared with the minimum feature);
+- ``fab-kerf-features``: every material feature (web, neck, spine) vs the kerf;
+- ``fab-inside``: every slit inside the pattern section (``0 ≤ v ≤ L`` and the cut region);
+- ``fab-disjoint``: no slit touching or overlapping another (an R-tree query over all slits);
+- ``fab-valid``: every slit a valid simple polygon without holes, no zero-length edges;
+- ``fab-fiducial``: where the engraved spine fiducial goes (a warning when the tube has no
+  uncut base or tip land to carry it);
+- ``fab-pattern``: the slit could not be built at all (then the others are skipped).
+
+Levels follow :mod:`catr_fab.checks`: ``error`` when the part cannot be cut as drawn, ``warning``
+below the configurable minimum feature (``rules.min_feature``) or the kerf, ``info`` otherwise.
+Checks never raise.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Polygon
+
+from . import tolerances
+from .checks import Check
+from .design import Robot, Segment
+from .pattern import PatternError, flatten, slit_centre, slit_contour, wave
+
+__all__ = ["FAB_CHORD", "measure_tube", "tube_fabrication_checks", "fabrication_checks"]
+
+#: Chord error (mm) of the polygons the checks measure: 10 nm keeps a 74-slit tube's checks
+#: at tens of milliseconds; straight-edge distances (web, slit width, spine) are exact anyway,
+#: and arc-bounded ones (neck, between two arcs) err on the safe side by at most 2 × 10 nm.
+FAB_CHORD = 1e-5
+
+
+def _slit_polygons(segment: Segment, which: str, chord: float) -> list[Polygon]:
+    tube = segment.tube(which)
+    base = flatten(slit_contour(tube, segment.length, 0), chord)
+    pitch = tube.slits.pitch
+    return [Polygon(base + np.array([0.0, k * pitch])) for k in range(tube.slits.N)]
+
+
+def _material_pieces(poly: Polygon, level: float, u_lo: float, u_hi: float, tol: float) -> list[float]:
+    """Lengths of material along ``v = level`` between slit parts, excluding the end pieces."""
+    line = LineString([(u_lo, level), (u_hi, level)])
+    rest = line.difference(poly)
+    out = []
+    for g in getattr(rest, "geoms", [rest]):
+        if g.is_empty or g.length <= 0:
+            continue
+        x0, _, x1, _ = g.bounds
+        if x0 <= u_lo + tol or x1 >= u_hi - tol:
+            continue
+        out.append(g.length)
+    return out
+
+
+def measure_tube(segment: Segment, which: str, chord: float = FAB_CHORD) -> dict:
+    """Measure one tube's cut pattern on its polygons (mm).  Raises :class:`PatternError`.
+
+    Returns a dict: ``slit_count``, ``slit_width_min``/``max``, ``web`` (min over adjacent
+    pairs), ``neck`` (min material neck over all slits), ``spine_outer``, ``spine_inner``,
+    ``u_min``, ``u_max``, ``v_min``, ``v_max`` (extent of all slits), ``touching_pairs``,
+    ``invalid_slits``, ``min_edge`` (shortest edge of the exact contour), ``area`` (one slit).
+    """
+    tube = segment.tube(which)
+    s = tube.slits
+    L = segment.length
+    w = wave(tube, L)
+    polys = _slit_polygons(segment, which, chord)
+    exact = slit_contour(tube, L, 0)
+    edges = np.hypot(*(np.roll(exact.points, -1, axis=0) - exact.points).T)
+
+    u_mid = math.pi * tube.R_o
+    vline = LineString([(u_mid, -1.0), (u_mid, L + 1.0)])
+    widths = []
+    for p in polys:
+        seg = vline.intersection(p)
+        widths.append(seg.length)
+    webs = [polys[k].distance(polys[k + 1]) for k in range(len(polys) - 1)]
+    necks = []
+    tol = 1e-9
+    for k, p in enumerate(polys):
+        vk = slit_centre(tube, L, k)
+        for level in (vk - s.d_h / 2.0, vk + s.d_h / 2.0):
+            necks += _material_pieces(p, level, w.u0 - 0.01, w.u1 + 0.01, tol)
+    bounds = np.array([p.bounds for p in polys])
+    u_min, v_min = bounds[:, 0].min(), bounds[:, 1].min()
+    u_max, v_max = bounds[:, 2].max(), bounds[:, 3].max()
+    spine_outer = u_min + (2.0 * math.pi * tube.R_o - u_max)
+    tree = shapely.STRtree(polys)
+    pairs = tree.query(polys, predicate="intersects")
+    touching = int(np.sum(pairs[0] < pairs[1]))
+    invalid = [k for k, p in enumerate(polys)
+               if not p.is_valid or shapely.get_num_interior_rings(p) != 0]
+    return {
+        "slit_count": len(polys),
+        "slit_width_min": float(min(widths)),
+        "slit_width_max": float(max(widths)),
+        "web": float(min(webs)) if webs else None,
+        "neck": float(min(necks)) if necks else math.nan,
+        "spine_outer": float(spine_outer),
+        "spine_inner": float(spine_outer * tube.R_i / tube.R_o),
+        "u_min": float(u_min), "u_max": float(u_max), "v_min": float(v_min), "v_max": float(v_max),
+        "touching_pairs": touching,
+        "invalid_slits": invalid,
+        "min_edge": float(edges.min()),
+        "area": float(polys[0].area),
+        "arc_residual": w.residual,
+    }
+
+
+def _lvl(error: bool, warn: bool) -> str:
+    return "error" if error else "warning" if warn else "info"
+
+
+def tube_fabrication_checks(segment: Segment, which: str, min_feature: float, kerf: float = 0.0,
+                            mode: str = "outline", chord: float = FAB_CHORD) -> tuple[list[Check], dict | None]:
+    """Fabrication checks of one tube and the measurements they used (``None`` if unbuildable)."""
+    subject = f"{segment.name}.{which}"
+    tube = segment.tube(which)
+    s = tube.slits
+    L = segment.length
+    try:
+        m = measure_tube(segment, which, chord)
+    except PatternError as exc:
+        return [Check("fab-pattern", "error", f"{subject}: {exc}", subject)], None
+    out: list[Check] = []
+    gtol = tolerances.GEOMETRY_ABS
+
+    wmin, wmax = m["slit_width_min"], m["slit_width_max"]
+    too_narrow = mode == "outline" and kerf > 0 and wmin < kerf
+    out.append(Check(
+        "fab-slit-width", _lvl(too_narrow or abs(wmin - s.d_s) > gtol or abs(wmax - s.d_s) > gtol, False),
+        (f"{subject}: slit width measured {wmin:.6f}–{wmax:.6f} mm at u = π R_o over {m['slit_count']} slits "
+         f"(d_s = {s.d_s:g} mm)" + (f"; narrower than the kerf {kerf:g} mm" if too_narrow else
+                                    f"; kerf {kerf:g} mm ({mode})")),
+        subject, wmin, s.d_s, "mm"))
+
+    web = m["web"]
+    if web is None:
+        out.append(Check("fab-web", "info", f"{subject}: a single slit has no neighbour, no web to measure",
+                         subject, None, min_feature, "mm"))
+        web = math.inf
+    else:
+        out.append(Check(
+            "fab-web", _lvl(web <= gtol, web < min_feature),
+            (f"{subject}: thinnest web between adjacent slits measured {web:.6f} mm (closed form "
+             f"pitch - d_h - d_s = {s.pitch - s.d_h - s.d_s:.6f} mm; minimum feature {min_feature:g} mm)"
+             + ("; adjacent slits touch or overlap" if web <= gtol else "")),
+            subject, web, min_feature, "mm"))
+
+    neck = m["neck"]
+    out.append(Check(
+        "fab-neck", _lvl(not neck > gtol, not neck >= min_feature),
+        (f"{subject}: thinnest tenon neck measured {neck:.6f} mm between the round corners at the flank "
+         f"feet (closed form l_s - 2 d_h/tan θ_s - d_s = {s.neck - s.d_s:.6f} mm; minimum feature "
+         f"{min_feature:g} mm)"),
+        subject, neck, min_feature, "mm"))
+
+    sp_o, sp_i = m["spine_outer"], m["spine_inner"]
+    out.append(Check(
+        "fab-spine", _lvl(sp_i < min_feature, False),
+        (f"{subject}: uncut spine measured {sp_o:.6f} mm on the outer surface (β R_o = "
+         f"{s.beta * tube.R_o:.6f} mm), {sp_i:.6f} mm on the inner surface (minimum feature {min_feature:g} mm)"),
+        subject, sp_i, min_feature, "mm"))
+
+    if kerf > 0:
+        small = [(name, val) for name, val in (("web", web), ("neck", neck), ("spine", sp_i)) if val < kerf]
+        out.append(Check(
+            "fab-kerf-features", _lvl(False, bool(small)),
+            (f"{subject}: material features vs kerf {kerf:g} mm: "
+             + (", ".join(f"{n} {v:.4f} mm is narrower" for n, v in small) if small else
+                f"web {web:.4f}, neck {neck:.4f}, spine {sp_i:.4f} mm all wider")),
+            subject, float(min(web, neck, sp_i)), kerf, "mm"))
+
+    w = wave(tube, L)
+    inside = (m["v_min"] >= -gtol and m["v_max"] <= L + gtol
+              and m["u_min"] >= w.u0 - gtol and m["u_max"] <= w.u1 + gtol)
+    out.append(Check(
+        "fab-inside", _lvl(not inside, False),
+        (f"{subject}: slits span v = {m['v_min']:.6f}..{m['v_max']:.6f} mm of the pattern section 0..{L:g} mm "
+         f"and u = {m['u_min']:.6f}..{m['u_max']:.6f} mm of the cut region {w.u0:.6f}..{w.u1:.6f} mm"
+         + ("" if inside else ": a slit leaves the pattern section")),
+        subject, m["v_max"], L, "mm"))
+
+    tp = m["touching_pairs"]
+    out.append(Check(
+        "fab-disjoint", _lvl(tp > 0, False),
+        f"{subject}: {tp} pair(s) of slits touch or overlap among {m['slit_count']}",
+        subject, float(tp), 0.0, ""))
+
+    bad = m["invalid_slits"]
+    zero = m["min_edge"] <= gtol
+    out.append(Check(
+        "fab-valid", _lvl(bool(bad) or zero, False),
+        (f"{subject}: {m['slit_count']} slit polygons, {len(bad)} invalid"
+         + (f" (slits {bad[:5]})" if bad else "")
+         + f"; shortest contour edge {m['min_edge'] * 1000:.3f} µm"),
+        subject, float(len(bad)), 0.0, ""))
+
+    rigid = tube.base_length > 0 or tube.tip_length > 0
+    out.append(Check(
+        "fab-fiducial", _lvl(False, not rigid),
+        (f"{subject}: fiducial tick across the spine centreline at X = "
+         + (f"{tube.base_length / 2:g} mm (middle of the rigid base)" if tube.base_length > 0 else
+            f"{tube.base_length + L + tube.tip_length / 2:g} mm (middle of the tip land)" if rigid else
+            "— none: the tube has no uncut section to engrave it on")),
+        subject, None, None, ""))
+
+    out.append(Check(
+        "fab-arc-residual", "info",
+        (f"{subject}: n p - (2π - β) R_o = {m['arc_residual'] * 1000:+.4f} µm absorbed equally by the two end "
+         "half-plateaus at the spine edges (period, neck and spine cut as designed)"),
+        subject, m["arc_residual"], None, "mm"))
+    return out, m
+
+
+def fabrication_checks(robot: Robot, kerf: float = 0.0, mode: str = "outline",
+                       min_feature: float | None = None, chord: float = FAB_CHORD) -> list[Check]:
+    """Fabrication checks of every tube, proximal outer first (issue 3 item 6)."""
+    mf = robot.rules.min_feature if min_feature is None else min_feature
+    out: list[Check] = []
+    for seg, which, _ in robot.tubes():
+        checks, _m = tube_fabrication_checks(seg, which, mf, kerf, mode, chord)
+        out += checks
+    return out

@@ -1,0 +1,69 @@
+"""Write a cut job: ``<segment>-<tube>.dxf/.svg`` and ``cutlist.json`` (issue 3 item 5, 7).
+
+Every file is written atomically (:mod:`catr_fab.io.atomic`); the pattern is planned and
+checked in full before the first file is written, so a design that cannot be cut leaves the
+folder untouched.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..cutlist import FORMATS, CutPlan, cutlist, plan_cut
+from ..design import Robot
+from ..errors import InputError
+from .atomic import write_bytes, write_text
+
+__all__ = ["write_cut", "cutlist_json", "parse_formats"]
+
+
+def parse_formats(text: str | None) -> tuple[str, ...]:
+    """``"dxf,svg"`` → ``("dxf", "svg")``; raises :class:`InputError` naming an unknown format."""
+    if text is None:
+        return FORMATS
+    out = []
+    for part in str(text).split(","):
+        f = part.strip().lower()
+        if not f:
+            continue
+        if f not in FORMATS:
+            raise InputError(f"--format {f!r}: unknown; choose from {', '.join(FORMATS)}")
+        if f not in out:
+            out.append(f)
+    if not out:
+        raise InputError("--format: give at least one of " + ", ".join(FORMATS))
+    return tuple(out)
+
+
+def cutlist_json(data: dict) -> str:
+    return json.dumps(data, indent=2, ensure_ascii=False, allow_nan=False) + "\n"
+
+
+def write_cut(robot: Robot, out: str | Path, formats=FORMATS, mode: str = "outline",
+              kerf: float | None = None, rotary: bool = False) -> tuple[list[Path], dict, CutPlan]:
+    """Plan, check and write every tube's laser files and ``cutlist.json`` into ``out``.
+
+    Returns ``(files written, cut-list dict, plan)``.  Raises
+    :class:`~catr_fab.pattern.PatternError` (bad input, exit status 2) before writing anything
+    when a slit cannot be built or a fabrication check is an error.
+    """
+    from .dxf import dxf_bytes
+    from .svg import svg_text
+
+    out = Path(out)
+    plan = plan_cut(robot, mode=mode, kerf=kerf, rotary=rotary)
+    written: list[Path] = []
+    names: dict[str, list[str]] = {}
+    for tp in plan.tubes:
+        stem = tp.sheet.name
+        names[stem] = []
+        if "dxf" in formats:
+            written.append(write_bytes(out / f"{stem}.dxf", dxf_bytes(tp.sheet)))
+            names[stem].append(f"{stem}.dxf")
+        if "svg" in formats:
+            written.append(write_text(out / f"{stem}.svg", svg_text(tp.sheet)))
+            names[stem].append(f"{stem}.svg")
+    data = cutlist(robot, plan, names)
+    written.append(write_text(out / "cutlist.json", cutlist_json(data)))
+    return written, data, plan

@@ -1,0 +1,267 @@
+"""Analytic Jacobian of the tip pose with respect to the actuation inputs (SPEC §6).
+
+The chain of :mod:`catr_fab.kinematics` is rewritten with a *signed* bend per segment, which
+removes the push/pull branch from the rotation: with ``c = d_o + d_i`` and ``s = D_p / c``,
+
+* ``R = R_z(θ_M) R_y(s) R_z(-θ_M)`` (pulling, ``s < 0``, is ``R_z(θ_M + π) R_y(|s|) R_z(-θ_M - π)``),
+* ``p = L_b(D_p) [f(s) cos θ_M, f(s) sin θ_M, g(s)] + (0, 0, q)`` with ``f = (1 - cos s)/s`` (odd)
+  and ``g = sin s / s`` (even) — Eq. 5,
+* ``L_b = L - |D_p| d_i / c`` pushed, ``L - |D_p| d_o / c`` pulled (Eq. 4 rewritten), so the pose
+  is smooth in ``(D_p, θ_M)`` except for the kink of ``L_b`` at ``D_p = 0``; there the
+  derivative of the *pushed* side is returned (one-sided).
+
+Retracted segment (``q_j < 0``, ``j ≥ 1``; SPEC §6): it bends by ``|D_p^j|/c`` toward the
+previous segment's ``α``, i.e. plane angle ``θ_M`` of the previous segment and signed bend
+``σ |D_p^j| / c`` with ``σ = -1`` when the previous segment is pulled.  Its own ``θ_M`` has no
+effect (zero column), and the previous ``θ_M`` column collects its contribution.  The branch
+``q_j < 0`` vs ``q_j ≥ 0`` is a jump of ``α_j``; the Jacobian is that of the branch the row is on.
+
+With ``P_{>j}`` the tip in the frame at the end of segment ``j`` and ``R_{<j}`` the rotation of
+the frame at its start, ``∂P/∂x = R_{<j} (∂p_j/∂x + ∂R_j/∂x P_{>j})`` and
+``∂n/∂x = R_{<j} ∂R_j/∂x n_{>j}``, where ``∂R/∂s v = a × (R v)`` with ``a = (-sin θ_M, cos θ_M, 0)``
+and ``∂R/∂θ_M v = e_z × (R v) - R (e_z × v)``.
+
+The kernel is written once on scalars-or-arrays (explicit components, no ``if`` on values in the
+array path) so the same formulas run vectorised (numpy) or as plain Python floats, which is
+~10× faster for the one-row solves of an IK path.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .kinematics import RobotModel, _as_rows
+
+__all__ = ["pose_jacobian", "PoseJacobian"]
+
+# Below this |s| (rad) f, f', g, g' are evaluated by their Taylor series; the truncation error
+# of the series kept is < 1e-19 there and the closed forms lose at most ~1e-12 relative above it.
+_SERIES = 1e-2
+
+
+class _Scalar:
+    """Scalar operations (Python floats) for the shared kernel."""
+
+    sin = staticmethod(math.sin)
+    cos = staticmethod(math.cos)
+
+    @staticmethod
+    def where(c, a, b):
+        return a if c else b
+
+    @staticmethod
+    def fg(s):
+        if abs(s) < _SERIES:
+            s2 = s * s
+            f = s * (0.5 - s2 * (1 / 24 - s2 / 720))
+            fp = 0.5 - s2 * (1 / 8 - s2 * (1 / 144 - s2 / 5760))
+            g = 1.0 - s2 * (1 / 6 - s2 / 120)
+            gp = -s * (1 / 3 - s2 * (1 / 30 - s2 / 840))
+            return f, fp, g, gp
+        sn, cs = math.sin(s), math.cos(s)
+        omc = 2.0 * math.sin(0.5 * s) ** 2
+        return omc / s, (s * sn - omc) / (s * s), sn / s, (s * cs - sn) / (s * s)
+
+
+class _Vector:
+    """numpy operations for the shared kernel."""
+
+    sin = staticmethod(np.sin)
+    cos = staticmethod(np.cos)
+    where = staticmethod(np.where)
+
+    @staticmethod
+    def fg(s):
+        s = np.asarray(s, dtype=float)
+        small = np.abs(s) < _SERIES
+        ss = np.where(small, 1.0, s)  # keep the closed forms away from 0/0
+        sn, cs = np.sin(ss), np.cos(ss)
+        omc = 2.0 * np.sin(0.5 * ss) ** 2
+        s2 = s * s
+        f = np.where(small, s * (0.5 - s2 * (1 / 24 - s2 / 720)), omc / ss)
+        fp = np.where(small, 0.5 - s2 * (1 / 8 - s2 * (1 / 144 - s2 / 5760)), (ss * sn - omc) / (ss * ss))
+        g = np.where(small, 1.0 - s2 * (1 / 6 - s2 / 120), sn / ss)
+        gp = np.where(small, -s * (1 / 3 - s2 * (1 / 30 - s2 / 840)), (ss * cs - sn) / (ss * ss))
+        return f, fp, g, gp
+
+
+def _matvec(R, v):
+    return (R[0] * v[0] + R[1] * v[1] + R[2] * v[2],
+            R[3] * v[0] + R[4] * v[1] + R[5] * v[2],
+            R[6] * v[0] + R[7] * v[1] + R[8] * v[2])
+
+
+def _matmul(A, B):
+    return tuple(A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j]
+                 for i in range(3) for j in range(3))
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _ezx(v):
+    """``e_z × v``."""
+    return (-v[1], v[0], 0.0 * v[2])
+
+
+def _kernel(consts, x, ops, jac=True):
+    """Tip position, direction and (optionally) their Jacobian columns.
+
+    Parameters
+    ----------
+    consts : sequence of ``(c, L, w_push, w_pull)`` per segment (mm, -, -) with
+        ``L_b = L - w |D_p|``.
+    x : sequence of ``3k`` inputs (floats, or arrays of one shape).
+    ops : :class:`_Scalar` or :class:`_Vector`.
+
+    Returns
+    -------
+    P : 3-tuple, n : 3-tuple, cols : list of ``3k`` 6-tuples ``(dPx, dPy, dPz, dnx, dny, dnz)``
+    (``None`` when ``jac`` is false).
+    """
+    k = len(consts)
+    zero = 0.0 * x[0]
+    one = zero + 1.0
+    segs = []
+    phi_prev = sigma_prev = None
+    for j, (c, L, w_push, w_pull) in enumerate(consts):
+        q, D, thM = x[3 * j], x[3 * j + 1], x[3 * j + 2]
+        pushed = D >= 0
+        absD = ops.where(pushed, D, -D)
+        sgnD = ops.where(pushed, one, -one)
+        w = ops.where(pushed, zero + w_push, zero + w_pull)
+        L_b = L - w * absD
+        dLb_dD = -w * sgnD
+        if j == 0:
+            retr = False
+            phi, s, ds_dD = thM, D / c, one / c
+            sigma = sgnD
+        else:
+            retr = q < 0
+            phi = ops.where(retr, phi_prev, thM)
+            s = ops.where(retr, sigma_prev * absD / c, D / c)
+            ds_dD = ops.where(retr, sigma_prev * sgnD / c, one / c)
+            sigma = ops.where(retr, sigma_prev, sgnD)
+        ca, sa = ops.cos(phi), ops.sin(phi)
+        ct, st = ops.cos(s), ops.sin(s)
+        v = 2.0 * ops.sin(0.5 * s) ** 2
+        R = (ct + sa * sa * v, -ca * sa * v, ca * st,
+             -ca * sa * v, ct + ca * ca * v, sa * st,
+             -ca * st, -sa * st, ct)
+        f, fp, g, gp = ops.fg(s)
+        p = (L_b * f * ca, L_b * f * sa, L_b * g + q)
+        segs.append(dict(R=R, p=p, ca=ca, sa=sa, f=f, fp=fp, g=g, gp=gp, L_b=L_b, dLb=dLb_dD,
+                         ds=ds_dD, retr=retr))
+        phi_prev, sigma_prev = phi, sigma
+
+    # forward: rotations at the start of each segment
+    I = (one, zero, zero, zero, one, zero, zero, zero, one)
+    Rstart = [I]
+    for sg in segs[:-1]:
+        Rstart.append(_matmul(Rstart[-1], sg["R"]))
+    Rtot = _matmul(Rstart[-1], segs[-1]["R"])
+    # backward: tip position / direction in the frame at the end of each segment
+    Pend = [None] * k
+    nend = [None] * k
+    Pj, nj = (zero, zero, zero), (zero, zero, one)
+    for j in range(k - 1, -1, -1):
+        Pend[j], nend[j] = Pj, nj
+        R = segs[j]["R"]
+        u = _matvec(R, Pj)
+        Pj = tuple(segs[j]["p"][i] + u[i] for i in range(3))
+        nj = _matvec(R, nj)
+    P, n = Pj, nj
+    if not jac:
+        return P, n, None
+
+    cols = [[(zero,) * 6 for _ in range(3)] for _ in range(k)]
+
+    def add(col, vec6):
+        return tuple(col[i] + vec6[i] for i in range(6))
+
+    for j, sg in enumerate(segs):
+        R, ca, sa = sg["R"], sg["ca"], sg["sa"]
+        w_, nw = Pend[j], nend[j]
+        u, nu = _matvec(R, w_), _matvec(R, nw)
+        a = (-sa, ca, zero)
+        # local derivatives
+        Lb, f, fp, g, gp = sg["L_b"], sg["f"], sg["fp"], sg["g"], sg["gp"]
+        dp_ds = (Lb * fp * ca, Lb * fp * sa, Lb * gp)
+        dp_dLb = (f * ca, f * sa, g)
+        axu, axn = _cross(a, u), _cross(a, nu)
+        dP_ds = tuple(dp_ds[i] + axu[i] for i in range(3))
+        dn_ds = axn
+        Rzw, Rzn = _matvec(R, _ezx(w_)), _matvec(R, _ezx(nw))
+        ezu, ezn = _ezx(u), _ezx(nu)
+        dP_dphi = (Lb * f * (-sa) + ezu[0] - Rzw[0], Lb * f * ca + ezu[1] - Rzw[1], ezu[2] - Rzw[2])
+        dn_dphi = tuple(ezn[i] - Rzn[i] for i in range(3))
+        Rs = Rstart[j]
+        # D_p column: through s and L_b
+        dPD = tuple(dP_ds[i] * sg["ds"] + dp_dLb[i] * sg["dLb"] for i in range(3))
+        dnD = tuple(dn_ds[i] * sg["ds"] for i in range(3))
+        colD = _matvec(Rs, dPD) + _matvec(Rs, dnD)
+        colq = _matvec(Rs, (zero, zero, one)) + (zero, zero, zero)
+        colphi = _matvec(Rs, dP_dphi) + _matvec(Rs, dn_dphi)
+        cols[j][0] = add(cols[j][0], colq)
+        cols[j][1] = add(cols[j][1], colD)
+        if j == 0:
+            cols[0][2] = add(cols[0][2], colphi)
+        else:
+            retr = sg["retr"]
+            own = tuple(ops.where(retr, zero, c_) for c_ in colphi)
+            cols[j][2] = add(cols[j][2], own)
+            # retracted: the plane is the previous segment's, whose own plane source may itself
+            # be further back; walk back while retracted.
+            carry = tuple(ops.where(retr, c_, zero) for c_ in colphi)
+            i = j - 1
+            while i >= 1:
+                r_i = segs[i]["retr"]
+                cols[i][2] = add(cols[i][2], tuple(ops.where(r_i, zero, c_) for c_ in carry))
+                carry = tuple(ops.where(r_i, c_, zero) for c_ in carry)
+                i -= 1
+            cols[0][2] = add(cols[0][2], carry)
+    flat = [c for seg_cols in cols for c in seg_cols]
+    return P, n, flat
+
+
+def _consts(model: RobotModel):
+    out = []
+    for s in model.segments:
+        c = s.d_o + s.d_i
+        out.append((c, s.L, s.d_i / c, s.d_o / c))
+    return tuple(out)
+
+
+class PoseJacobian:
+    """Tip pose and its Jacobian for actuation rows (SPEC §6).
+
+    Attributes
+    ----------
+    positions : (m, 3) float, mm
+    directions : (m, 3) float — pointing direction ``O3Z3``.
+    J : (m, 6, 3k) float — rows ``(x, y, z, nx, ny, nz)``, columns the actuation inputs
+        ``(q, D_p, θ_M)`` per segment; mm/mm, mm/rad, 1/mm, 1/rad.
+    """
+
+    def __init__(self, positions, directions, J):
+        self.positions = positions
+        self.directions = directions
+        self.J = J
+
+
+def pose_jacobian(model: RobotModel, A) -> PoseJacobian:
+    """Analytic Jacobian of ``(P, n)`` w.r.t. the actuation rows ``A (m, 3k)`` (SPEC §6).
+
+    ``A`` may be one row ``(3k,)``; the result always has a leading ``m`` axis.
+    """
+    A = _as_rows(model, A)
+    x = [A[:, i] for i in range(A.shape[1])]
+    P, n, cols = _kernel(_consts(model), x, _Vector)
+    m = A.shape[0]
+    pos = np.stack([np.broadcast_to(c, (m,)) for c in P], axis=-1)
+    dirs = np.stack([np.broadcast_to(c, (m,)) for c in n], axis=-1)
+    J = np.stack([np.stack([np.broadcast_to(e, (m,)) for e in col], axis=-1) for col in cols], axis=-1)
+    return PoseJacobian(pos, dirs, J)

@@ -1,0 +1,582 @@
+"""The slit-design problem of one tube pair as data and vectorised functions (paper Sec. III; SPEC §5).
+
+Variables per tube ``{β, l_s, d_g, N, n, d_s, d_h, θ_s}`` (``L`` fixed), Table I bounds, the
+coupling equations (paper Eq. coupling)
+
+* ``(2 l_s - 2 d_h / tan θ_s) n = (2π - β) R_o``   (so ``l_s = h + a`` with the half period
+  ``h = (2π - β) R_o / (2n)`` and the flank run ``a = d_h / tan θ_s``),
+* ``N (d_s + d_g) = L``                              (so ``d_g = L/N - d_s``),
+
+and the closure across the pair ``N_o d_s^o / cos θ_s^o = N_i d_s^i =: K`` (Eq. closure).  The
+objectives (Eq. f1, f2) depend on the pair only through ``(β_o, β_i, K)``:
+
+* ``f1 = 1/κ_M = L / θ_U`` with ``θ_U = K / (d_o + d_i)`` (Eq. theta_M, pulled),
+* ``f2 = 1/(I_o + I_i)`` with the lateral moments ``I = (R_o⁴ - R_i⁴)(β - sin β)/8`` (SPEC §2).
+
+``K`` is also the pull ``|D_p|`` that reaches ``θ_U`` (``D_p = -θ_U (d_o + d_i)``, SPEC §3).
+
+Exact reduction
+---------------
+For a fixed spine angle ``β`` of a tube, ``N`` (integer) and ``n`` (odd) are enumerated exactly;
+for each ``(N, n)`` the set of closure values ``K`` the tube can realise is an interval computed in
+closed form (plus one monotone bisection), because every remaining constraint is monotone:
+
+* ``d_h`` appears only in the flank run ``a`` and the web, and both prefer it small, so
+  ``d_h = d_h,min`` loses nothing.  This needs ``l_s ≥ l_s,min`` never to bind, which holds when
+  ``d_h,min / tan θ_s,max ≥ l_s,min`` (Table I: 0.144 ≥ 0.1; asserted).
+* A larger ``θ_s`` shortens ``a`` and so relaxes every neck and ``l_s ≤ l_s,max`` constraint
+  (``d/dθ [d_s tan(θ/2) + d_h / tan θ] < 0`` inside Table I).  The inner tube's ``θ_s`` does not
+  enter ``K``, so it is set to ``θ_s,max``; the outer's does (``1/cos θ_s``), so its range
+  ``[θ_min, θ_s,max]`` is kept: ``K ∈ [N d_s,lo / cos θ_min, N d_s,hi(θ_s,max) / cos θ_s,max]``.
+* ``d_s`` is bounded by linear constraints only.
+
+The union over ``(N, n)`` is merged into disjoint intervals per ``β``.  For a pair ``(β_o, β_i)``
+the best ``K`` is the largest common point of the two tubes' sets below the caps (stroke and,
+physically, spine strain).  What remains is a two-variable continuous problem in ``(β_o, β_i)``,
+solved in :mod:`catr_fab.optimise.solve`.
+
+Formulations
+------------
+``paper``: exactly as printed — Table I, both couplings, the closure, ``N`` integer, ``n`` odd.
+``β ≤ 2π`` is open in a real tube, so it is closed at ``2π - PAPER_BETA_MARGIN`` (1 mrad).
+
+``physical`` (default) adds what a cut tube needs, with ``m = max(min_feature, kerf)``:
+
+* ``tenon-neck``: centreline neck ``l_s - 2a ≥ m``;
+* ``material-neck``: ``l_s - 2a - d_s tan(θ_s/2) ≥ m`` (the neck left once the slit of width
+  ``d_s`` is cut; :mod:`catr_fab.pattern` refuses ``≤ 0``);
+* ``end-clearance``: ``l_s - 2a ≥ d_s`` (the first flank's round corner stays out of the spine,
+  a condition of :mod:`catr_fab.pattern`);
+* ``web``: ``(d_s + d_g) - d_h - d_s ≥ m`` (the thinnest material between slits);
+* ``spine-arc``: ``β R_i ≥ m``; ``kerf``: ``d_s ≥ kerf`` (every other feature is ≥ m ≥ kerf);
+* ``stroke``: ``K = |D_p(θ_U)| ≤ -stroke_min`` (θ_U is reachable by pulling);
+* ``strain-outer``/``strain-inner``: ``spine_strain(tube, θ_U, L) ≤ strain_limit`` (the model of
+  :func:`catr_fab.checks.spine_strain`: uniform curvature over ``L`` and an inextensible
+  neutral layer, a lower bound if the bending concentrates at the slits);
+* optionally ``theta-max``: ``θ_U ≤ theta_max`` (e.g. 180°, where the closure model is unverified).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import tolerances
+from ..checks import spine_fibre_distance
+from ..design import TABLE1_BOUNDS, Segment
+from ..sections import lateral_moment, neutral_offset
+
+__all__ = [
+    "FORMULATIONS",
+    "ODD_N",
+    "Formulation",
+    "TubeModel",
+    "PairModel",
+    "TubeParameters",
+    "PairPoint",
+    "formulation_for",
+    "pair_constraints",
+    "TABLE_II",
+    "TABLE_III",
+]
+
+TWO_PI = 2.0 * math.pi
+FORMULATIONS = ("paper", "physical")
+ODD_N = (1, 3, 5)
+
+#: Radii (R_o, R_i) of the paper's tubes, Table II read as OD/ID per tube (SPEC §1), mm.
+TABLE_II = {
+    "proximal": {"outer": (0.85, 0.75), "inner": (0.70, 0.60)},
+    "distal": {"outer": (0.55, 0.45), "inner": (0.40, 0.30)},
+}
+
+#: Table III of the paper as printed (N unrounded; θ_s in rad).
+TABLE_III = {
+    "proximal": {
+        "outer": dict(beta=0.5070, l_s=0.6348, d_g=0.4697, N=59.8, n=5, d_s=0.0317, d_h=0.3, theta_s=1.1238),
+        "inner": dict(beta=0.5, l_s=0.5815, d_g=0.35, N=73.17, n=5, d_s=0.06, d_h=0.25, theta_s=0.9557),
+    },
+    "distal": {
+        "outer": dict(beta=0.513, l_s=0.6857, d_g=0.4665, N=59.94, n=3, d_s=0.0339, d_h=0.3, theta_s=1.0893),
+        "inner": dict(beta=0.4992, l_s=0.5775, d_g=0.35, N=73.19, n=3, d_s=0.06, d_h=0.25, theta_s=0.9161),
+    },
+}
+
+
+@dataclass(frozen=True, slots=True)
+class Formulation:
+    """Which problem is solved, with its limits (mm, rad, dimensionless strain).
+
+    kind : ``"paper"`` | ``"physical"``.
+    min_feature : smallest neck, web or spine arc (``Rules.min_feature``); physical only.
+    kerf : laser kerf; physical: ``d_s ≥ kerf`` and every material feature ≥ kerf.
+    stroke_pull : ``-stroke[0]``, the largest pull (physical: ``K ≤ stroke_pull``).
+    strain_limit : ``(outer, inner)`` material limits (physical).
+    theta_max : optional cap on ``θ_U`` (rad; physical), e.g. π where the slit-closure model
+        stops being verified (check ``theta-up-model``); ``inf`` by default.
+    beta_max : upper bound of ``β`` (paper: ``2π - PAPER_BETA_MARGIN``; physical: ``2π``).
+    bounds : Table I bounds (``TABLE1_BOUNDS``).
+    margin : every physical inequality is kept this far (mm, or relative for caps) inside its
+        limit, so a design written with ``repr`` floats passes the checks (tolerances).
+    """
+
+    kind: str
+    min_feature: float = tolerances.MIN_FEATURE
+    kerf: float = 0.0
+    stroke_pull: float = math.inf
+    strain_limit: tuple[float, float] = (math.inf, math.inf)
+    theta_max: float = math.inf
+    beta_max: float = TWO_PI
+    bounds: dict = field(default_factory=lambda: dict(TABLE1_BOUNDS))
+    margin: float = tolerances.OPTIMISE_MARGIN
+
+    @property
+    def physical(self) -> bool:
+        return self.kind == "physical"
+
+    @property
+    def feature(self) -> float:
+        """``m = max(min_feature, kerf)`` (physical) or 0 (paper)."""
+        return max(self.min_feature, self.kerf) if self.physical else 0.0
+
+
+def formulation_for(segment: Segment, kind: str, min_feature: float, kerf: float,
+                    theta_max: float = math.inf) -> Formulation:
+    """The :class:`Formulation` of one segment: its stroke and its tubes' strain limits."""
+    if kind not in FORMULATIONS:
+        raise ValueError(f"formulation {kind!r}: must be one of {', '.join(FORMULATIONS)}")
+    if kind == "paper":
+        return Formulation("paper", min_feature=min_feature, kerf=kerf,
+                           beta_max=TWO_PI - tolerances.PAPER_BETA_MARGIN)
+    return Formulation("physical", min_feature=min_feature, kerf=kerf,
+                       stroke_pull=max(-segment.stroke[0], 0.0),
+                       strain_limit=(segment.outer.material.strain_limit, segment.inner.material.strain_limit),
+                       theta_max=theta_max)
+
+
+@dataclass(frozen=True, slots=True)
+class TubeParameters:
+    """Slit parameters of one tube (``N`` may be a float for Table III's unrounded rows)."""
+
+    beta: float
+    l_s: float
+    d_g: float
+    N: float
+    n: int
+    d_s: float
+    d_h: float
+    theta_s: float
+
+    def as_dict(self) -> dict:
+        return {k: getattr(self, k) for k in self.__slots__}
+
+
+@dataclass(frozen=True, slots=True)
+class PairPoint:
+    """One design of a pair with its objectives and derived quantities.
+
+    f1 : mm — ``1/κ_M = L/θ_U``;  f2 : mm⁻⁴ — ``1/(I_o + I_i)``;  K : mm — closure value
+    ``N_o d_s^o / cos θ_s^o`` (``= |D_p|`` at ``θ_U``); theta_up, theta_down : rad;
+    strain : (outer, inner) at ``θ_U``; constraints : list of :func:`pair_constraints` rows.
+    """
+
+    outer: TubeParameters
+    inner: TubeParameters
+    f1: float
+    f2: float
+    K: float
+    theta_up: float
+    theta_down: float
+    d_o: float
+    d_i: float
+    strain: tuple[float, float]
+    constraints: tuple = ()
+
+    @property
+    def active(self) -> list[str]:
+        """Names of the constraints at their limit (relative slack below 1e-6)."""
+        return [c["name"] for c in self.constraints if c["kind"] != "eq" and c["active"]]
+
+    @property
+    def violated(self) -> list[dict]:
+        return [c for c in self.constraints if not c["ok"]]
+
+
+class TubeModel:
+    """Closed-form feasible closure values ``K`` of one tube as a function of ``β`` (vectorised).
+
+    Parameters
+    ----------
+    role : ``"outer"`` | ``"inner"`` (the outer's ``K`` carries ``1/cos θ_s``).
+    R_o, R_i : mm.  L : mm.  form : :class:`Formulation`.
+    """
+
+    def __init__(self, role: str, R_o: float, R_i: float, L: float, form: Formulation):
+        self.role, self.R_o, self.R_i, self.L, self.form = role, float(R_o), float(R_i), float(L), form
+        b = form.bounds
+        self.ds_min, self.ds_max = b["d_s"]
+        self.dg_min, self.dg_max = b["d_g"]
+        self.dh = b["d_h"][0]
+        self.ls_min, self.ls_max = b["l_s"]
+        self.th_min, self.th_max = b["theta_s"]
+        if self.dh / math.tan(self.th_max) < self.ls_min:
+            raise ValueError("the exact reduction needs d_h,min / tan θ_s,max ≥ l_s,min (Table I holds it)")
+        lo = max(b["N"][0], math.ceil(L / (self.ds_max + self.dg_max) - 1e-9))
+        hi = min(b["N"][1], math.floor(L / (self.ds_min + self.dg_min) + 1e-9))
+        self.Ns = np.arange(lo, hi + 1, dtype=float)
+        self.ns = np.array(ODD_N, dtype=float)
+        m = form.feature + form.margin if form.physical else 0.0
+        self.m = m
+        self.kerf = form.kerf + form.margin if form.physical else 0.0
+        self.spine_min = m / self.R_i if form.physical else 0.0
+        self.beta_lo = max(self.spine_min, tolerances.PAPER_BETA_MARGIN)
+        self.beta_hi = min(form.beta_max, TWO_PI - tolerances.PAPER_BETA_MARGIN)
+        # Drop the N whose d_s range is empty whatever β is (it only depends on L/N).
+        _, _, _, _, ds_lo, ds_base, _ = self._grid(np.array([math.pi]))
+        self.Ns = self.Ns[(ds_base >= ds_lo).any(axis=(1, 2))]
+
+    # -- cross-section functions of β (SPEC §2) ---------------------------------------------
+    def offset(self, beta):
+        return neutral_offset(self.R_o, self.R_i, beta)
+
+    def moment(self, beta):
+        return lateral_moment(self.R_o, self.R_i, beta)
+
+    def fibre(self, beta):
+        """``c(β)`` of :func:`catr_fab.checks.spine_fibre_distance` (the shared strain model)."""
+        return spine_fibre_distance(self.R_o, self.R_i, beta)
+
+    # -- the feasible d_s range --------------------------------------------------------------
+    def _grid(self, beta):
+        N = self.Ns[:, None, None]
+        n = self.ns[None, :, None]
+        b = np.asarray(beta, dtype=float)[None, None, :]
+        h = (TWO_PI - b) * self.R_o / (2.0 * n)
+        LN = self.L / N
+        ds_lo = np.maximum(np.maximum(self.ds_min, self.kerf), LN - self.dg_max)
+        ds_base = np.minimum(self.ds_max, LN - self.dg_min)
+        if self.form.physical:
+            ds_base = np.minimum(ds_base, LN - self.dh - self.m)
+        ok_beta = (b >= self.beta_lo) & (b <= self.beta_hi)
+        return N, n, b, h, ds_lo, ds_base, ok_beta
+
+    def _ds_hi(self, h, ds_base, theta):
+        """Largest ``d_s`` allowed at flank angle ``theta`` (``-inf`` where ``l_s`` leaves Table I)."""
+        a = self.dh / np.tan(theta)
+        hi = ds_base
+        if self.form.physical:
+            neck = h - a
+            hi = np.minimum(hi, np.minimum(neck - self.form.margin, (neck - self.m) / np.tan(theta / 2.0)))
+        ls = h + a
+        ok = (ls <= self.ls_max) & (ls >= self.ls_min)
+        return np.where(ok, hi, -np.inf)
+
+    def candidates(self, beta):
+        """Per ``(N, n)`` the interval of ``K`` at each ``β``: arrays ``(lo, hi)`` of shape ``(C, B)``.
+
+        Infeasible candidates have ``lo = +inf, hi = -inf``.
+        """
+        N, n, b, h, ds_lo, ds_base, ok_beta = self._grid(beta)
+        hiU = self._ds_hi(h, ds_base, self.th_max)
+        feas = ok_beta & (hiU >= ds_lo)
+        if self.role == "inner":
+            K_lo = N * ds_lo * np.ones_like(h)
+            K_hi = N * hiU
+        else:
+            u = 1.0 / math.cos(self.th_max)
+            K_hi = N * hiU * u
+            th = self._theta_min(h, ds_base, ds_lo, feas)
+            K_lo = N * ds_lo / np.cos(th)
+        lo = np.where(feas, K_lo, np.inf).reshape(-1, b.shape[-1])
+        hi = np.where(feas, K_hi, -np.inf).reshape(-1, b.shape[-1])
+        return lo, hi
+
+    def _theta_min(self, h, ds_base, ds_lo, feas):
+        """Smallest feasible ``θ_s`` at ``d_s = d_s,lo`` (the feasible set is ``[θ_min, θ_s,max]``).
+
+        Closed forms of the three constraints that bound ``θ_s`` from below:
+        ``l_s = h + d_h/tan θ ≤ l_s,max``; physical end clearance ``h - d_h/tan θ ≥ d_s``; and the
+        material neck ``d_s t + d_h (1 - t²)/(2t) ≤ h - m`` with ``t = tan(θ/2)``, i.e.
+        ``(2 d_s - d_h) t² - 2 (h - m) t + d_h ≤ 0``, which (``2 d_s < d_h`` in Table I) holds
+        for ``t`` above the positive root.
+        """
+        dh = self.dh
+        with np.errstate(divide="ignore", invalid="ignore"):
+            room = self.ls_max - h
+            th = np.where(room > 0, np.arctan(dh / room), np.inf)
+            if self.form.physical:
+                room = h - ds_lo - self.form.margin
+                th = np.maximum(th, np.where(room > 0, np.arctan(dh / room), np.inf))
+                A = 2.0 * ds_lo - dh
+                g = h - self.m
+                t = (g - np.sqrt(g * g - A * dh)) / A
+                th = np.maximum(th, np.where(np.isfinite(t) & (t > 0), 2.0 * np.arctan(t), np.inf))
+        th = np.maximum(th, self.th_min)
+        th = np.where(feas, np.minimum(th, self.th_max), self.th_max)
+        # Round-off can leave the closed form an ulp on the wrong side: step onto the feasible one.
+        bad = self._ds_hi(h, ds_base, th) < ds_lo
+        return np.where(bad & feas, np.minimum(th + 1e-12, self.th_max), th)
+
+    def intervals(self, beta):
+        """Merged disjoint intervals of feasible ``K``: ``(lo, hi)`` of shape ``(M, B)``, padded."""
+        lo, hi = self.candidates(beta)
+        keep = np.isfinite(lo).any(axis=1)
+        if not keep.any():
+            return np.full((1, lo.shape[1]), np.inf), np.full((1, lo.shape[1]), -np.inf)
+        lo, hi = lo[keep], hi[keep]
+        order = np.argsort(lo, axis=0, kind="stable")
+        lo = np.take_along_axis(lo, order, axis=0)
+        hi = np.take_along_axis(hi, order, axis=0)
+        run = np.maximum.accumulate(hi, axis=0)
+        start = np.ones_like(lo, dtype=bool)
+        start[1:] = lo[1:] > run[:-1]
+        start &= np.isfinite(lo)
+        M = max(int(start.sum(axis=0).max(initial=0)), 1)
+        if M == 1:  # the usual case: the (N, n) intervals overlap into one
+            return lo.min(axis=0, keepdims=True), hi.max(axis=0, keepdims=True)
+        group = np.cumsum(start, axis=0) - 1
+        out_lo = np.full((M, lo.shape[1]), np.inf)
+        out_hi = np.full((M, lo.shape[1]), -np.inf)
+        cols = np.arange(lo.shape[1])
+        for k in range(lo.shape[0]):
+            g = group[k]
+            valid = np.isfinite(lo[k]) & (g >= 0)
+            gi = np.where(valid, g, 0)
+            cur_lo = out_lo[gi, cols]
+            cur_hi = out_hi[gi, cols]
+            out_lo[gi, cols] = np.where(valid, np.minimum(cur_lo, lo[k]), cur_lo)
+            out_hi[gi, cols] = np.where(valid, np.maximum(cur_hi, hi[k]), cur_hi)
+        return out_lo, out_hi
+
+    def realise(self, beta: float, K: float) -> TubeParameters | None:
+        """Concrete parameters giving closure value ``K`` at ``β`` (canonical choice), or ``None``.
+
+        The objectives only see ``(β, K)``, so ties are broken by a fixed rule: ``d_h = d_h,min``,
+        the largest feasible ``n`` (more tenons share the locked load, as in the paper), then the
+        largest ``N`` (more, narrower slits bend more uniformly; see the concentration remark of
+        :func:`catr_fab.checks.spine_strain`), then ``θ_s`` as large as allowed (widest necks).
+        """
+        beta = float(beta)
+        N, n, b, h, ds_lo, ds_base, ok_beta = self._grid(np.array([beta]))
+        if not ok_beta[0, 0, 0]:
+            return None
+        best = None
+        for j in range(len(self.ns) - 1, -1, -1):
+            for k in range(len(self.Ns) - 1, -1, -1):
+                hk = float(h[0, j, 0])
+                lo_k = float(ds_lo[k, 0, 0])
+                base = float(ds_base[k, 0, 0])
+                Nk = float(self.Ns[k])
+                hiU = float(self._ds_hi(hk, base, self.th_max))
+                if hiU < lo_k:
+                    continue
+                # K may sit on an interval end computed in another order of operations: accept
+                # a few ulps and clamp onto the bound.
+                tol = 1e-11 * max(hiU, lo_k)
+                if self.role == "inner":
+                    ds, th = K / Nk, self.th_max
+                    if not (lo_k - tol <= ds <= hiU + tol):
+                        continue
+                    ds = min(max(ds, lo_k), hiU)
+                else:
+                    cU = math.cos(self.th_max)
+                    ds = K * cU / Nk
+                    th = self.th_max
+                    if ds > hiU + tol:
+                        continue
+                    ds = min(ds, hiU)
+                    if ds >= lo_k - tol:
+                        ds = max(ds, lo_k)
+                    else:
+                        ds = lo_k
+                        cth = Nk * lo_k / K
+                        if cth > 1.0:
+                            continue
+                        th = math.acos(cth)
+                        if float(self._ds_hi(hk, base, th)) < lo_k:
+                            th += 1e-10  # K on θ_min to the last ulp: step onto the feasible side
+                        if th < self.th_min or float(self._ds_hi(hk, base, th)) < lo_k:
+                            continue
+                a = self.dh / math.tan(th)
+                best = TubeParameters(beta=beta, l_s=hk + a, d_g=self.L / Nk - ds, N=int(Nk),
+                                      n=int(self.ns[j]), d_s=ds, d_h=self.dh, theta_s=th)
+                return best
+        return best
+
+
+def _project_down(x, lo, hi):
+    """Largest point of the union of ``[lo_m, hi_m]`` not above ``x`` (``-inf`` if none)."""
+    cand = np.where(lo <= x, np.minimum(hi, x), -np.inf)
+    return cand.max(axis=0)
+
+
+def _project_up(x, lo, hi):
+    """Smallest point of the union of ``[lo_m, hi_m]`` not below ``x`` (``+inf`` if none)."""
+    cand = np.where(hi >= x, np.maximum(lo, x), np.inf)
+    return cand.min(axis=0)
+
+
+class PairModel:
+    """Objectives of one tube pair on grids of ``(β_o, β_i)`` (paper Eq. f1, f2; vectorised)."""
+
+    def __init__(self, segment: Segment, form: Formulation):
+        self.segment, self.form = segment, form
+        self.L = float(segment.length)
+        o, i = segment.outer, segment.inner
+        self.outer = TubeModel("outer", o.R_o, o.R_i, self.L, form)
+        self.inner = TubeModel("inner", i.R_o, i.R_i, self.L, form)
+
+    def tube_data(self, beta_o, beta_i):
+        """Per-tube arrays for the grids: intervals, offsets, moments and fibre distances."""
+        bo = np.atleast_1d(np.asarray(beta_o, dtype=float))
+        bi = np.atleast_1d(np.asarray(beta_i, dtype=float))
+        return (bo, bi, self.outer.intervals(bo), self.inner.intervals(bi), self.outer.offset(bo),
+                self.inner.offset(bi), self.outer.moment(bo), self.inner.moment(bi),
+                self.outer.fibre(bo), self.inner.fibre(bi))
+
+    def caps(self, d_o, d_i, c_o, c_i):
+        """Upper bound on ``K`` from the stroke and the spine strain (physical; shape of d_o + d_i)."""
+        dd = d_o[:, None] + d_i[None, :]
+        f = self.form
+        cap = np.full(dd.shape, np.inf)
+        if f.physical:
+            r = 1.0 - f.margin
+            cap = np.minimum(cap, f.stroke_pull * r)
+            with np.errstate(divide="ignore"):
+                cap = np.minimum(cap, f.strain_limit[0] * r * self.L * dd / c_o[:, None])
+                cap = np.minimum(cap, f.strain_limit[1] * r * self.L * dd / c_i[None, :])
+            cap = np.minimum(cap, f.theta_max * r * dd)
+        return dd, cap
+
+    def evaluate(self, beta_o, beta_i, data=None):
+        """``(F1, F2, K)`` on the product grid ``beta_o × beta_i`` (``F1 = inf`` where infeasible)."""
+        if data is None:
+            data = self.tube_data(beta_o, beta_i)
+        bo, bi, (lo_o, hi_o), (lo_i, hi_i), d_o, d_i, I_o, I_i, c_o, c_i = data
+        dd, cap = self.caps(d_o, d_i, c_o, c_i)
+        lo_o, hi_o = lo_o[:, :, None], hi_o[:, :, None]
+        lo_i, hi_i = lo_i[:, None, :], hi_i[:, None, :]
+        x = cap
+        for _ in range(2 * (lo_o.shape[0] + lo_i.shape[0]) + 2):
+            y = _project_down(_project_down(x, lo_o, hi_o), lo_i, hi_i)
+            if np.array_equal(y, x):
+                break
+            x = y
+        K = np.where(np.isfinite(x) & (x > 0), x, np.nan)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            F1 = np.where(np.isfinite(K), self.L * dd / K, np.inf)
+        F2 = 1.0 / (I_o[:, None] + I_i[None, :])
+        return F1, F2, K
+
+    def lowest_K(self, beta_o, beta_i):
+        """Smallest common ``K`` of the two tubes (ignoring the caps): for infeasibility reports."""
+        bo, bi, (lo_o, hi_o), (lo_i, hi_i), *_ = self.tube_data(beta_o, beta_i)
+        lo_o, hi_o = lo_o[:, :, None], hi_o[:, :, None]
+        lo_i, hi_i = lo_i[:, None, :], hi_i[:, None, :]
+        x = np.zeros((bo.size, bi.size))
+        for _ in range(2 * (lo_o.shape[0] + lo_i.shape[0]) + 2):
+            y = _project_up(_project_up(x, lo_o, hi_o), lo_i, hi_i)
+            if np.array_equal(y, x):
+                break
+            x = y
+        return x
+
+    def point(self, beta_o: float, beta_i: float) -> PairPoint | None:
+        """The concrete design at ``(β_o, β_i)`` with the best ``K``, or ``None`` if infeasible."""
+        F1, F2, K = self.evaluate([beta_o], [beta_i])
+        if not np.isfinite(F1[0, 0]):
+            return None
+        K = float(K[0, 0])
+        po = self.outer.realise(beta_o, K)
+        pi = self.inner.realise(beta_i, K)
+        if po is None or pi is None:
+            return None
+        return evaluate_point(self.segment, self.form, po, pi)
+
+
+def evaluate_point(segment: Segment, form: Formulation, po: TubeParameters, pi: TubeParameters,
+                   printed: bool = False) -> PairPoint:
+    """Objectives, angles, strains and constraint rows of concrete parameters (Eqs. f1, f2, theta_M).
+
+    ``printed``: equalities to the printed-table tolerances (see :func:`pair_constraints`).
+    """
+    L = float(segment.length)
+    o, i = segment.outer, segment.inner
+    d_o = float(neutral_offset(o.R_o, o.R_i, po.beta))
+    d_i = float(neutral_offset(i.R_o, i.R_i, pi.beta))
+    K = po.N * po.d_s / math.cos(po.theta_s)
+    theta_up = K / (d_o + d_i)
+    theta_down = po.N * po.d_s / (d_o + d_i)
+    I = float(lateral_moment(o.R_o, o.R_i, po.beta) + lateral_moment(i.R_o, i.R_i, pi.beta))
+    strain = (theta_up / L * float(spine_fibre_distance(o.R_o, o.R_i, po.beta)),
+              theta_up / L * float(spine_fibre_distance(i.R_o, i.R_i, pi.beta)))
+    pt = PairPoint(outer=po, inner=pi, f1=L / theta_up, f2=1.0 / I, K=K, theta_up=theta_up,
+                   theta_down=theta_down, d_o=d_o, d_i=d_i, strain=strain)
+    rows = pair_constraints(segment, form, pt, printed)
+    return PairPoint(**{**{k: getattr(pt, k) for k in PairPoint.__slots__}, "constraints": tuple(rows)})
+
+
+def _row(name, value, limit, kind, scale=1.0, eq_rel=1e-9):
+    """One constraint row: ``kind`` is ``ge`` (value ≥ limit), ``le`` or ``eq`` (to ``eq_rel``)."""
+    tol = 1e-9 * max(abs(limit), scale)
+    if kind == "ge":
+        slack = value - limit
+    elif kind == "le":
+        slack = limit - value
+    else:
+        slack = -abs(value - limit)
+    ok = slack >= -tol if kind != "eq" else abs(value - limit) <= eq_rel * max(abs(limit), 1e-300)
+    active = kind != "eq" and abs(value - limit) <= 1e-6 * max(abs(limit), scale)
+    return {"name": name, "value": float(value), "limit": float(limit), "kind": kind,
+            "slack": float(slack), "ok": bool(ok), "active": bool(active)}
+
+
+def pair_constraints(segment: Segment, form: Formulation, pt: PairPoint, printed: bool = False) -> list[dict]:
+    """Every constraint of the formulation evaluated at a concrete pair design (mm, rad).
+
+    Independent of the vectorised search: this is what the tests and the output check.
+    Integrality (``N``) and oddness (``n``) are reported as ``eq`` rows.  Equalities hold to
+    1e-9 relative for optimised designs; ``printed=True`` (Table III, four printed digits) uses
+    the check tolerances ``COUPLING_REL``, ``PITCH_REL`` and ``CLOSURE_REL`` instead.
+    """
+    rel_c = tolerances.COUPLING_REL if printed else 1e-9
+    rel_p = tolerances.PITCH_REL if printed else 1e-9
+    rel_k = tolerances.CLOSURE_REL if printed else 1e-9
+    rows = []
+    b = form.bounds
+    L = float(segment.length)
+    m = form.feature
+    for which, p in (("outer", pt.outer), ("inner", pt.inner)):
+        t = segment.tube(which)
+        for name in ("d_s", "d_h", "l_s", "d_g", "theta_s", "N"):
+            lo, hi = b[name]
+            v = getattr(p, name)
+            rows.append(_row(f"{name}-min.{which}", v, lo, "ge"))
+            rows.append(_row(f"{name}-max.{which}", v, hi, "le"))
+        rows.append(_row(f"N-integer.{which}", p.N, round(p.N), "eq"))
+        rows.append(_row(f"n-odd.{which}", p.n, p.n if p.n in ODD_N else -1, "eq"))
+        rows.append(_row(f"beta-min.{which}", p.beta, 0.0, "ge", 1.0))
+        rows.append(_row(f"beta-max.{which}", p.beta, form.beta_max, "le"))
+        a = p.d_h / math.tan(p.theta_s)
+        rows.append(_row(f"coupling.{which}", p.n * (2 * p.l_s - 2 * a), (TWO_PI - p.beta) * t.R_o, "eq",
+                         eq_rel=rel_c))
+        rows.append(_row(f"pitch.{which}", p.N * (p.d_s + p.d_g), L, "eq", eq_rel=rel_p))
+        if form.physical:
+            neck = p.l_s - 2 * a
+            rows.append(_row(f"tenon-neck.{which}", neck, m, "ge"))
+            rows.append(_row(f"material-neck.{which}", neck - p.d_s * math.tan(p.theta_s / 2), m, "ge"))
+            rows.append(_row(f"end-clearance.{which}", neck, p.d_s, "ge"))
+            rows.append(_row(f"web.{which}", (p.d_s + p.d_g) - p.d_h - p.d_s, m, "ge"))
+            rows.append(_row(f"spine-arc.{which}", p.beta * t.R_i, m, "ge"))
+            rows.append(_row(f"kerf.{which}", p.d_s, form.kerf, "ge"))
+    rows.append(_row("closure", pt.outer.N * pt.outer.d_s / math.cos(pt.outer.theta_s),
+                     pt.inner.N * pt.inner.d_s, "eq", eq_rel=rel_k))
+    if form.physical:
+        rows.append(_row("stroke", pt.K, form.stroke_pull, "le"))
+        rows.append(_row("strain.outer", pt.strain[0], form.strain_limit[0], "le", 1e-3))
+        rows.append(_row("strain.inner", pt.strain[1], form.strain_limit[1], "le", 1e-3))
+        if math.isfinite(form.theta_max):
+            rows.append(_row("theta-max", pt.theta_up, form.theta_max, "le"))
+    return rows

@@ -1,0 +1,342 @@
+"""Optimise every segment of a robot, pick a design, and describe the result as data (SPEC §5, §8).
+
+Pure: returns the new :class:`~catr_fab.design.Robot`, the fronts, CSV rows and a JSON-ready
+summary; :mod:`catr_fab.cli` writes them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .. import tolerances
+from ..analysis import analyse
+from ..design import Robot, Segment, Slits
+from ..errors import InputError
+from .model import (TABLE_II, TABLE_III, TWO_PI, Formulation, PairModel, PairPoint, TubeParameters,
+                    evaluate_point, formulation_for)
+from .solve import Front, Search, nondominated, pick_knee, relaxation_bound, trace_front, diagnose
+
+__all__ = ["DEFAULT_KERF", "Pick", "parse_pick", "SegmentResult", "OptimiseResult", "optimise_robot",
+           "csv_rows", "CSV_COLUMNS", "table_iii_points"]
+
+#: Default laser kerf (mm): ``MIN_FEATURE`` is "about twice a fibre laser's kerf on thin wall"
+#: (tolerances), so half of it.  Table I's ``d_s ≥ 0.03 mm`` keeps it from binding.
+DEFAULT_KERF = tolerances.MIN_FEATURE / 2.0
+
+STRAIN_MODEL = (
+    "spine strain ε = θ_U c / L (catr_fab.checks.spine_strain): uniform curvature over the "
+    "patterned length L (the paper's Assumption 1) and an inextensible neutral layer at the spine "
+    "centroid d (Eq. 2), c = distance to the farthest spine fibre; a lower bound if the bending "
+    "concentrates at the slits")
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class Pick:
+    """How the design is chosen from a front: ``knee``, ``angle`` (degrees) or ``eps``."""
+
+    rule: str = "knee"
+    value: float | None = None
+
+    def describe(self) -> str:
+        if self.rule == "knee":
+            return "knee (farthest below the chord of the front in log f1, log f2)"
+        if self.rule == "angle":
+            return f"stiffest design whose θ_up ≥ {self.value:g}° (min f2 s.t. f1 ≤ L/θ)"
+        return f"Algorithm 1 stage 2 at ε = {self.value:g} (min f1 s.t. f2 ≤ ε f2m)"
+
+
+def parse_pick(text: str | None) -> Pick:
+    """``knee`` | ``angle:DEG`` | ``eps:VALUE`` (``=`` also accepted)."""
+    if text is None or text == "knee":
+        return Pick()
+    key, _, val = text.replace("=", ":").partition(":")
+    if key in ("angle", "eps") and val:
+        try:
+            v = float(val)
+        except ValueError:
+            v = math.nan
+        if key == "angle" and 0 < v < 3600:
+            return Pick("angle", v)
+        if key == "eps" and v >= 1.0:
+            return Pick("eps", v)
+        raise InputError(f"--pick {text!r}: {key} needs a number ({'0 < degrees' if key == 'angle' else '≥ 1'})")
+    raise InputError(f"--pick {text!r}: must be knee, angle:DEG or eps:VALUE")
+
+
+@dataclasses.dataclass
+class SegmentResult:
+    """One pair's front, the chosen point and what it was compared with."""
+
+    name: str
+    form: Formulation
+    front: Front
+    chosen: PairPoint
+    chosen_index: int
+    relaxation: dict
+    table_iii: list[dict]
+    notes: list[str]
+
+
+@dataclasses.dataclass
+class OptimiseResult:
+    robot: Robot
+    formulation: str
+    pick: Pick
+    segments: list[SegmentResult]
+    summary: dict
+
+
+def _with_material(robot: Robot, material: str | None) -> Robot:
+    if material is None:
+        return robot
+    if material not in robot.materials:
+        raise InputError(f"--material {material!r}: unknown material (known: {', '.join(sorted(robot.materials))}; "
+                         "add one with [materials.NAME] in the design file)")
+    m = robot.materials[material]
+    segs = tuple(dataclasses.replace(s, outer=dataclasses.replace(s.outer, material=m),
+                                     inner=dataclasses.replace(s.inner, material=m)) for s in robot.segments)
+    return dataclasses.replace(robot, segments=segs)
+
+
+def _slits(p: TubeParameters) -> Slits:
+    return Slits(beta=p.beta, l_s=p.l_s, d_g=p.d_g, N=int(p.N), n=int(p.n), d_s=p.d_s, d_h=p.d_h,
+                 theta_s=p.theta_s)
+
+
+def _segment_with(seg: Segment, pt: PairPoint) -> Segment:
+    return dataclasses.replace(seg, outer=dataclasses.replace(seg.outer, slits=_slits(pt.outer)),
+                               inner=dataclasses.replace(seg.inner, slits=_slits(pt.inner)))
+
+
+def table_iii_points(seg: Segment, form: Formulation) -> list[tuple[str, PairPoint]]:
+    """Table III of the paper under the same model, N as printed and rounded (SPEC §4).
+
+    Only for a segment named like a paper segment whose tubes are the Table II tubes.
+    """
+    ref = TABLE_III.get(seg.name)
+    radii = TABLE_II.get(seg.name)
+    if ref is None or any(abs(seg.tube(w).R_o - radii[w][0]) > 1e-9 or abs(seg.tube(w).R_i - radii[w][1]) > 1e-9
+                          for w in ("outer", "inner")):
+        return []
+    out = []
+    for label, rounded in (("Table III (N as printed)", False), ("Table III (N rounded, d_g = L/N - d_s)", True)):
+        ps = []
+        for w in ("outer", "inner"):
+            d = dict(ref[w])
+            if rounded:
+                d["N"] = int(round(d["N"]))
+                d["d_g"] = seg.length / d["N"] - d["d_s"]
+            ps.append(TubeParameters(**d))
+        out.append((label, evaluate_point(seg, form, ps[0], ps[1], printed=True)))
+    return out
+
+
+def _dominating(points: list[PairPoint], f1: float, f2: float, rel: float = 1e-3):
+    """Index of a front point weakly dominating ``(f1, f2)`` within ``rel`` (best f1), or None."""
+    best = None
+    for k, p in enumerate(points):
+        if p.f1 <= f1 * (1 + rel) and p.f2 <= f2 * (1 + rel):
+            if best is None or p.f1 < points[best].f1:
+                best = k
+    return best
+
+
+def _paper_note(seg: Segment, pm: PairModel, front: Front) -> list[str]:
+    """What the printed formulation's optimum looks like, measured on this pair."""
+    grid = np.linspace(1e-3, TWO_PI - 1e-3, 2001)
+    notes = []
+    mono = []
+    for tm in (pm.outer, pm.inner):
+        dd = np.diff(tm.offset(grid))
+        dI = np.diff(tm.moment(grid))
+        mono.append(bool(np.all(dd < 0) and np.all(dI > 0)))
+    p = front.points[0]
+    arc_um = (TWO_PI - p.outer.beta) * seg.outer.R_o * 1000.0
+    notes.append(
+        "paper formulation: both objectives improve monotonically as β grows (checked on 2001 β in (0, 2π) "
+        f"for both tubes: d decreasing, I increasing: {all(mono)}), and no printed constraint bounds β below 2π "
+        f"(l_s → d_h/tan θ_s ∈ [{pm.outer.dh / math.tan(pm.outer.th_max):.3f}, "
+        f"{pm.outer.form.bounds['d_h'][1] / math.tan(pm.outer.th_min):.3f}] mm, inside Table I's 0.1–0.7 mm). "
+        f"The optimum therefore sits at the β cap 2π - {tolerances.PAPER_BETA_MARGIN:g} rad for both tubes: the "
+        f"cut arc is {arc_um:.2f} µm, d_o + d_i = {(p.d_o + p.d_i) * 1000:.3f} µm, θ_U = {math.degrees(p.theta_up):.3g}° "
+        f"(f1 = {p.f1:.3g} mm → 0 as β → 2π), I = the full annuli, and the closure term is maximised "
+        f"(K = N_i d_s^i = {p.K:.3f} mm). Both stage-1 optima coincide, every ε-step returns the same point, "
+        "and the front is that single point: the printed problem has no interior optimum and Table III's "
+        "β ≈ 0.5 rad is not explained by it.")
+    neck = p.outer.l_s - 2 * p.outer.d_h / math.tan(p.outer.theta_s)
+    notes.append(f"paper formulation optimum is not manufacturable: tenon neck {neck:.3f} mm (outer) < 0; "
+                 "the physical formulation (default) exists for this reason")
+    return notes
+
+
+def _point_summary(seg: Segment, pt: PairPoint) -> dict:
+    return {
+        "f1": pt.f1, "f2": pt.f2, "kappa_M": 1.0 / pt.f1, "I_sum": 1.0 / pt.f2,
+        "theta_up_deg": math.degrees(pt.theta_up), "theta_down_deg": math.degrees(pt.theta_down),
+        "Dp_for_theta_up": -pt.K, "Dp_for_theta_down": pt.outer.N * pt.outer.d_s,
+        "strain_outer": pt.strain[0], "strain_inner": pt.strain[1],
+        "outer": pt.outer.as_dict(), "inner": pt.inner.as_dict(),
+        "binding": pt.active, "violated": [c["name"] for c in pt.violated],
+    }
+
+
+def optimise_robot(robot: Robot, formulation: str = "physical", pick: Pick | None = None,
+                   material: str | None = None, kerf: float = DEFAULT_KERF, min_points: int = 25,
+                   max_points: int = 120, theta_max: float | None = None, progress=None) -> OptimiseResult:
+    """Trace the front of every segment and build the chosen design (paper Sec. III; SPEC §5).
+
+    Parameters
+    ----------
+    robot : the design; its tube sizes, ``L``, stroke, materials and rules are kept, its slit
+        parameters are replaced.
+    formulation : ``"physical"`` (default) or ``"paper"``.
+    pick : :class:`Pick`; default knee.
+    material : override every tube's material by this name from ``robot.materials``.
+    kerf : mm.  min_points, max_points : stage-2 solves per front (see :func:`trace_front`).
+    theta_max : optional cap on ``θ_up`` in degrees (physical only).
+    progress : ``callable(segment_index, done, total)``.
+
+    Raises
+    ------
+    InputError
+        The physical problem is infeasible for a segment (the message says which requirement
+        cannot be met), or the pick rule has no solution.
+    """
+    pick = pick or Pick()
+    if not (isinstance(max_points, int) and max_points >= 1):
+        raise InputError(f"--points {max_points!r}: must be an integer ≥ 1")
+    min_points = min(min_points, max_points)
+    if not (kerf >= 0 and math.isfinite(kerf)):
+        raise InputError(f"--kerf {kerf!r} mm: must be a non-negative finite width")
+    robot = _with_material(robot, material)
+    if theta_max is not None and not (0 < theta_max < math.inf):
+        raise InputError(f"--theta-max {theta_max!r}°: must be a positive angle")
+    th_cap = math.radians(theta_max) if theta_max is not None else math.inf
+    results = []
+    new_segments = []
+    for k, seg in enumerate(robot.segments):
+        form = formulation_for(seg, formulation, robot.rules.min_feature, kerf, th_cap)
+        pm = PairModel(seg, form)
+        search = Search(pm)
+        cb = (lambda done, total, k=k: progress(k, done, total)) if progress else None
+        front = trace_front(pm, min_points=min_points, max_points=max_points, progress=cb, search=search)
+        if front is None:
+            diag = diagnose(pm)
+            mats = f"{seg.outer.material.name}/{seg.inner.material.name}"
+            raise InputError(
+                f"segments[{k}] ({seg.name}): the {formulation} formulation has no feasible design with "
+                f"{mats}: {diag['message']}; choose a material with a larger strain_limit "
+                "(--material SS304-spring or NiTi, or [materials.NAME] in the design file)")
+        points = list(front.points)
+        if pick.rule == "knee":
+            idx = pick_knee(points)
+            chosen = points[idx]
+        else:
+            if pick.rule == "angle":
+                sol = search.solve("f2", f1_max=seg.length / math.radians(pick.value))
+            else:
+                sol = search.solve("f1", f2_max=pick.value * front.f2m * (1 + 1e-12))
+            chosen = pm.point(sol.beta_o, sol.beta_i) if sol is not None else None
+            if chosen is None:
+                raise InputError(f"--pick {pick.rule}:{pick.value:g}: no feasible design of segment "
+                                 f"{seg.name} meets it (front θ_up {math.degrees(points[-1].theta_up):.1f}–"
+                                 f"{math.degrees(points[0].theta_up):.1f}°)")
+            allp = points + [chosen]
+            keep = nondominated(allp)
+            points = [allp[j] for j in keep]
+            front.eps = [front.eps[j] if j < len(front.eps) else math.nan for j in keep]
+            idx = next((j for j, p in enumerate(points) if p is chosen), None)
+            if idx is None:  # dominated by a point already on the front (equal objectives)
+                idx = min(range(len(points)), key=lambda j: abs(points[j].f1 - chosen.f1) + abs(points[j].f2 - chosen.f2))
+                chosen = points[idx]
+        front.points = points
+        rel = relaxation_bound(pm, chosen.outer.beta, chosen.inner.beta)
+        t3 = []
+        for label, tp in table_iii_points(seg, form):
+            dom = _dominating(points, tp.f1, tp.f2)
+            entry = {"label": label, **_point_summary(seg, tp), "dominated_by": dom}
+            if dom is not None:
+                entry["dominated_margin_f1"] = points[dom].f1 / tp.f1 - 1.0
+                entry["dominated_margin_f2"] = points[dom].f2 / tp.f2 - 1.0
+            t3.append(entry)
+        notes = list(front.notes)
+        if formulation == "paper":
+            notes += _paper_note(seg, pm, front)
+        results.append(SegmentResult(seg.name, form, front, chosen, idx, rel, t3, notes))
+        new_segments.append(_segment_with(seg, chosen))
+    suffix = "paper-optimum" if formulation == "paper" else "optimised"
+    name = robot.name if robot.name.endswith(suffix) else f"{robot.name}-{suffix}"
+    new = Robot(name=name, segments=tuple(new_segments), rules=robot.rules, materials=robot.materials)
+    summary = _summary(robot, new, formulation, pick, kerf, results)
+    summary["theta_max_deg"] = theta_max
+    return OptimiseResult(new, formulation, pick, results, summary)
+
+
+def _summary(robot: Robot, new: Robot, formulation: str, pick: Pick, kerf: float, results) -> dict:
+    report = analyse(new)
+    errors = [c for c in report["checks"] if c["level"] == "error"]
+    warnings = [c for c in report["checks"] if c["level"] == "warning"]
+    segs = []
+    for seg, r in zip(robot.segments, results):
+        f = r.front
+        segs.append({
+            "name": r.name,
+            "materials": {w: {"name": seg.tube(w).material.name, "strain_limit": seg.tube(w).material.strain_limit}
+                          for w in ("outer", "inner")},
+            "stroke": list(seg.stroke),
+            "points": len(f.points),
+            "degenerate": f.degenerate,
+            "f1m": f.f1m, "f2m": f.f2m, "eps0": f.eps0, "schedule": f.schedule, "solves": f.solves,
+            "S_1m": _point_summary(seg, f.s1m), "S_2m": _point_summary(seg, f.s2m),
+            "chosen": {"index": r.chosen_index, "pick": pick.describe(), **_point_summary(seg, r.chosen)},
+            "relaxation": r.relaxation,
+            "table_iii": r.table_iii,
+            "notes": r.notes,
+        })
+    notes = [
+        f"formulation {formulation!r} produced the design"
+        + ("" if not errors else f", but analyse reports {len(errors)} error-level check(s) on it"),
+        "N is an integer and n odd by exact enumeration; d_h = d_h,min and the other ties are broken by a "
+        "fixed rule (catr_fab.optimise.model), so bounds such as d_h-min appear as binding",
+        "slit ends at the spine edges are rounded (radius d_s/2) for stress relief (SPEC §4)",
+    ]
+    if formulation == "physical":
+        notes.append(STRAIN_MODEL)
+    return {
+        "design": robot.name,
+        "output_design": new.name,
+        "formulation": formulation,
+        "pick": pick.describe(),
+        "kerf": kerf,
+        "min_feature": robot.rules.min_feature,
+        "segments": segs,
+        "checks": {"errors": [c["message"] for c in errors], "warnings": [c["message"] for c in warnings]},
+        "notes": notes,
+    }
+
+
+CSV_COLUMNS = (
+    ["segment", "index", "chosen", "eps", "f1", "f2", "kappa_M", "I_sum", "theta_up_deg", "theta_down_deg",
+     "Dp_for_theta_up", "Dp_for_theta_down", "strain_outer", "strain_inner"]
+    + [f"{w}_{k}" for w in ("outer", "inner") for k in ("beta", "l_s", "d_g", "N", "n", "d_s", "d_h", "theta_s")]
+    + ["binding"]
+)
+
+
+def csv_rows(result: OptimiseResult) -> list[list]:
+    """``pareto.csv`` rows: every non-dominated design of every segment (columns :data:`CSV_COLUMNS`)."""
+    rows = []
+    for r in result.segments:
+        seg = result.robot.segment(r.name)
+        for k, (p, e) in enumerate(zip(r.front.points, r.front.eps)):
+            s = _point_summary(seg, p)
+            row = [r.name, k, int(k == r.chosen_index), "" if (e is None or math.isnan(e)) else e]
+            row += [s[c] for c in CSV_COLUMNS[4:14]]
+            row += [getattr(p.outer if c.startswith("outer") else p.inner, c.split("_", 1)[1])
+                    for c in CSV_COLUMNS[14:30]]
+            row.append(";".join(p.active))
+            rows.append(row)
+    return rows

@@ -1,0 +1,186 @@
+"""Bench-verification protocol: the push/pull sweep of Section V and measured-vs-model errors.
+
+SPEC §7; paper Section V "Single Segment Test".  Each segment is swept alone,
+``D_p: 0 → 2 → -2 → 0`` in 0.1 mm steps (81 rows), and its tip is compared with Eq. 5.
+
+The sweep
+---------
+Step ``i`` of a sweep has ``D_p = i · peak / n`` with ``n = peak / step`` an integer, so every
+value is the double nearest to the decimal the bench controller is given (``0.3``, not
+``0.30000000000000004``).  The full actuation row of each step (SPEC §8 columns) holds the other
+inputs at their rest values: ``q = 0``, ``D_p = 0``, ``θ_M = 0`` (clipped into the design's
+ranges; the paper design allows all of them), so e.g. the distal sweep has a straight proximal
+segment and ``q_d = 0``.
+
+Frame of the positions
+----------------------
+``x, y, z`` are the swept segment's tip in **its own base frame**: origin at the start of its
+patterned section, ``z`` along the tube axis, ``x`` toward the outer tube's spine at
+``θ_M = 0`` (so pushing moves the tip toward ``+x``).  This is the frame the paper's Eq. 5 is
+written in and the one a bench registers the EM tracker to; for the paper design and the rest
+inputs above it is the robot base frame for the proximal sweep and the base frame shifted by
+``L_p`` along ``z`` for the distal one.
+
+CSV formats (mm)
+----------------
+Expected sweep (written by ``catr-fab verify --write-expected`` and ``catr-fab build``):
+``segment,Dp,x,y,z`` followed by the actuation columns ``q_p,Dp_p,thetaM_p[,q_d,Dp_d,thetaM_d]``
+— ``segment`` is the 0-based segment index (0 = proximal), ``Dp`` the commanded push/pull.
+
+Measured (``catr-fab verify --measured``): the same columns, the actuation columns optional (all
+or none).  For every segment that appears, its rows must follow the sweep order exactly (81 rows,
+``Dp`` within :data:`DP_MATCH` of the sweep); a filled-in copy of the expected file is therefore
+a valid measured file.  Rows of different segments may be interleaved.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import InputError
+from .kinematics import RobotModel
+from .kinetostatics import tip_position
+
+__all__ = [
+    "SWEEP_COLUMNS",
+    "DP_MATCH",
+    "PAPER_MEAN_ERROR",
+    "sweep_values",
+    "expected_sweep",
+    "expected_rows",
+    "compare",
+]
+
+#: Leading columns of the sweep CSVs (the actuation columns of the model follow).
+SWEEP_COLUMNS = ("segment", "Dp", "x", "y", "z")
+
+#: A measured row's ``Dp`` must match the sweep within this (mm): far below the 0.1 mm step and
+#: above the 6-digit rounding of a hand-typed or logged value.
+DP_MATCH = 1e-6
+
+#: The paper's reported mean tip errors (mm) of the sweep against EM tracking (Section V).
+PAPER_MEAN_ERROR = {"proximal": 2.3, "distal": 2.7}
+
+
+def sweep_values(peak: float = 2.0, step: float = 0.1) -> np.ndarray:
+    """``D_p`` values of the sweep ``0 → peak → -peak → 0`` (mm), shape ``(4n + 1,)``.
+
+    Examples
+    --------
+    >>> v = sweep_values()
+    >>> len(v), float(v[3]), float(v[20]), float(v[60]), float(v[-1])
+    (81, 0.3, 2.0, -2.0, 0.0)
+    """
+    n = peak / step
+    if not (peak > 0 and step > 0) or abs(n - round(n)) > 1e-9:
+        raise InputError(f"sweep peak {peak} mm must be a positive whole number of steps {step} mm")
+    n = int(round(n))
+    idx = np.concatenate([np.arange(0, n + 1), np.arange(n - 1, -n - 1, -1), np.arange(-n + 1, 1)])
+    return idx * peak / n
+
+
+def _rest_row(model: RobotModel) -> np.ndarray:
+    lo, hi = model.bounds()
+    return np.clip(np.zeros(lo.size), lo, hi)
+
+
+def expected_sweep(model: RobotModel, segment: int, peak: float = 2.0, step: float = 0.1):
+    """The sweep of one segment: ``(A (r, 3k), Dp (r,), tips (r, 3))`` (SPEC §7).
+
+    ``tips`` are Eq. 5 in the segment's own base frame (see the module docstring).
+    """
+    if not 0 <= segment < len(model.segments):
+        raise InputError(f"segment index {segment} is not in 0..{len(model.segments) - 1}")
+    s = model.segments[segment]
+    D = sweep_values(peak, step)
+    lo, hi = s.stroke
+    if D.min() < lo or D.max() > hi:
+        raise InputError(f"segments[{segment}] ({s.name}): the sweep ±{peak} mm leaves the stroke "
+                         f"{lo}..{hi} mm")
+    A = np.tile(_rest_row(model), (D.size, 1))
+    A[:, 3 * segment + 1] = D
+    theta_M = A[0, 3 * segment + 2]
+    tips = tip_position(D, theta_M, s.d_o, s.d_i, s.L)
+    return A, D, tips
+
+
+def expected_rows(model: RobotModel, segments=None, peak: float = 2.0, step: float = 0.1):
+    """Header and rows of the expected-sweep CSV for ``segments`` (default: all), in order."""
+    header = list(SWEEP_COLUMNS) + list(model.columns)
+    rows = []
+    for j in range(len(model.segments)) if segments is None else segments:
+        A, D, tips = expected_sweep(model, j, peak, step)
+        for a, d, p in zip(A, D, tips):
+            rows.append([str(j), float(d), *map(float, p), *map(float, a)])
+    return header, rows
+
+
+def compare(model: RobotModel, measured: dict, peak: float = 2.0, step: float = 0.1) -> dict:
+    """Measured vs model tip positions of the sweep (SPEC §8 ``verify`` keys).
+
+    Parameters
+    ----------
+    measured : ``{column: (r,) array}`` with at least :data:`SWEEP_COLUMNS` (as returned by
+        :func:`catr_fab.io.csvio.read_columns`); actuation columns are checked when present.
+
+    Returns
+    -------
+    dict ``{"segments": [{"name", "mean_error", "max_error", "error_percent_of_length",
+    "rms_error", "rows"}], "frame", "paper_mean_error"}``; errors are Euclidean tip distances
+    (mm) and the percentage is ``100 · mean_error / L``.
+
+    Raises
+    ------
+    InputError
+        a non-integer or unknown segment index, a segment with the wrong number of rows, or a
+        row whose ``Dp`` (or actuation input) is not the sweep's at that step.
+    """
+    missing = [c for c in SWEEP_COLUMNS if c not in measured]
+    if missing:
+        raise InputError(f"measured data lacks column(s) {','.join(missing)} "
+                         f"(expected {','.join(SWEEP_COLUMNS)})")
+    seg = np.asarray(measured["segment"], dtype=float)
+    k = len(model.segments)
+    for r, v in enumerate(seg):
+        if v != math.floor(v) or not 0 <= v < k:
+            raise InputError(f"data row {r + 1}: segment = {v:g} is not a segment index 0..{k - 1} "
+                             f"(0 = {model.segments[0].name})")
+    has_inputs = all(c in measured for c in model.columns)
+    out = []
+    for j in sorted(set(int(v) for v in seg)):
+        rows = np.flatnonzero(seg == j)
+        s = model.segments[j]
+        A, D, tips = expected_sweep(model, j, peak, step)
+        if rows.size != D.size:
+            raise InputError(f"segment {j} ({s.name}): {rows.size} measured rows, the sweep has {D.size} "
+                             f"(D_p 0 → {peak:g} → -{peak:g} → 0 in {step:g} mm)")
+        Dm = np.asarray(measured["Dp"], float)[rows]
+        bad = np.flatnonzero(np.abs(Dm - D) > DP_MATCH)
+        if bad.size:
+            b = int(bad[0])
+            raise InputError(f"segment {j} ({s.name}), sweep step {b} (data row {rows[b] + 1}): "
+                             f"Dp = {Dm[b]:g} mm, the sweep expects {D[b]:g} mm (misaligned or out of order)")
+        if has_inputs:
+            Am = np.column_stack([np.asarray(measured[c], float)[rows] for c in model.columns])
+            bad = np.argwhere(np.abs(Am - A) > DP_MATCH)
+            if bad.size:
+                b, c = map(int, bad[0])
+                raise InputError(f"segment {j} ({s.name}), sweep step {b} (data row {rows[b] + 1}): "
+                                 f"{model.columns[c]} = {Am[b, c]:g}, the sweep expects {A[b, c]:g}")
+        P = np.column_stack([np.asarray(measured[c], float)[rows] for c in ("x", "y", "z")])
+        err = np.linalg.norm(P - tips, axis=1)
+        out.append({
+            "name": s.name,
+            "mean_error": float(err.mean()),
+            "max_error": float(err.max()),
+            "error_percent_of_length": float(100.0 * err.mean() / s.L),
+            "rms_error": float(np.sqrt(np.mean(err ** 2))),
+            "rows": int(rows.size),
+        })
+    return {
+        "segments": out,
+        "frame": "each segment's own base frame (z along the axis, x toward the outer spine at theta_M = 0)",
+        "paper_mean_error": PAPER_MEAN_ERROR,
+    }

@@ -1,0 +1,263 @@
+"""Workspace (reachable tip positions), its volume, and the spherical-cap dexterity (SPEC §6).
+
+Paper Section IV-B.  Tip positions are FK of actuation rows drawn uniformly (seeded) from the
+design's ranges; with the paper design ``q_p`` is inactive (range ``[0, 0]``), as in the paper,
+and :func:`sample_tips` can widen it (``q_p_range``) to study an active proximal translation.
+
+Volume, two methods
+-------------------
+* **Convex hull** of the samples (``scipy.spatial.ConvexHull``): converges from below to the
+  hull of the workspace, an upper bound of its volume (exact if the workspace is convex).
+* **Voxel occupancy**: cubes of edge ``h`` holding at least one sample, after one binary
+  closing and hole filling (``scipy.ndimage``) so that voxels missed by the sampling inside the
+  workspace are counted.  ``h`` follows from a stated number of samples per voxel ``spv``:
+  ``h = (V_hull · spv / n)^(1/3)`` (default ``spv = 50``); voxels on the boundary count half
+  (a smooth surface cuts them about in half).  Uniform sampling in *actuation*
+  space is far from uniform in task space (dense near the axis, sparse at the rim), which is
+  why the raw count without closing under-reports badly.
+
+Dexterity (paper Eq. Dex)
+-------------------------
+``Dex = 2π R_s H_c / (4π R_s²) = H_c / (2 R_s)`` with ``R_s = 1``: the area fraction of the unit
+sphere covered by the spherical cap that holds every reachable pointing direction at a point.
+``H_c`` is the cap's **height** ``1 - cos γ`` (``γ`` its half-angle), so ``Dex ∈ [0, 1]``; the
+paper's wording "distance between the sphere centre and the bottom of the cap" would be
+``cos γ`` and makes a larger cone *less* dexterous, so the height is used.  Reachable directions
+are sampled from the IK redundancy: position-only IK from many random starts (5 free inputs,
+3 constraints), each converged solution contributing its ``O3Z3``.  The cap is centred on the
+normalised mean direction (an enclosing cap, not the minimal one); :func:`dexterity` also
+reports the covered-area fraction of the sampled directions on a Fibonacci grid.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .kinematics import RobotModel, forward
+
+__all__ = [
+    "PAPER_VOLUME_CM3",
+    "sample_inputs",
+    "sample_tips",
+    "hull_volume",
+    "voxel_volume",
+    "volumes",
+    "projections",
+    "Dexterity",
+    "dexterity",
+    "dexterity_map",
+]
+
+#: The paper's reported task-space volume (cm³) of the Table II design with ``q_p`` inactive.
+PAPER_VOLUME_CM3 = 870.0
+
+#: Default samples per voxel of the occupancy estimate (see the module docstring): with the
+#: paper design's very uneven task-space density, fewer leave the rim under-sampled (10 spv at
+#: 2M samples reads 9 % under the hull), more blur the voxels (h ≈ 2.4 mm at 2M samples).
+SAMPLES_PER_VOXEL = 50
+
+
+def sample_inputs(model: RobotModel, n: int, seed: int = 0, q_p_range=None) -> np.ndarray:
+    """``n`` actuation rows uniform in the design's ranges (``q_p_range`` overrides ``q_p``)."""
+    lo, hi = model.bounds()
+    lo, hi = lo.copy(), hi.copy()
+    if q_p_range is not None:
+        lo[0], hi[0] = map(float, q_p_range)
+    rng = np.random.default_rng(seed)
+    return lo + (hi - lo) * rng.random((int(n), lo.size))
+
+
+def sample_tips(model: RobotModel, n: int, seed: int = 0, q_p_range=None, chunk: int = 200_000):
+    """Tip positions ``(n, 3)`` mm and directions ``(n, 3)`` of :func:`sample_inputs` rows."""
+    A = sample_inputs(model, n, seed, q_p_range)
+    P = np.empty((A.shape[0], 3))
+    N = np.empty((A.shape[0], 3))
+    for k in range(0, A.shape[0], chunk):
+        po = forward(model, A[k:k + chunk])
+        P[k:k + chunk] = po.positions
+        N[k:k + chunk] = po.directions
+    return P, N
+
+
+def hull_volume(points) -> float:
+    """Convex-hull volume of ``points (n, 3)`` (mm³)."""
+    from scipy.spatial import ConvexHull
+
+    return float(ConvexHull(np.asarray(points, float)).volume)
+
+
+def _shifts6(grid, op):
+    """Combine ``grid`` with its six face-neighbour shifts by ``op`` (``&`` erodes, ``|`` dilates);
+    the outermost layer is treated as empty (callers pad the grid)."""
+    out = grid.copy()
+    for ax in range(3):
+        for step in (1, -1):
+            sh = np.roll(grid, step, axis=ax)
+            edge = [slice(None)] * 3
+            edge[ax] = 0 if step == 1 else -1
+            sh[tuple(edge)] = False
+            out = op(out, sh)
+    return out
+
+
+def voxel_volume(points, h: float, close: bool = True, fill: bool = True,
+                 boundary_weight: float = 0.5) -> tuple[float, int]:
+    """Occupied-voxel volume (mm³) and occupied-voxel count for cube edge ``h`` (mm).
+
+    ``close``: one binary closing with the 6-neighbour cross (fills one-voxel gaps the sampling
+    left); ``fill``: then fill enclosed holes (``scipy.ndimage.binary_fill_holes``).
+    ``boundary_weight``: weight of occupied voxels with an empty face neighbour.  A smooth
+    surface cuts such voxels about in half, so 0.5 removes the first-order overestimate of
+    ``area · h / 2`` that counting them whole gives (1.0 = plain occupancy).
+    """
+    P = np.asarray(points, float)
+    idx = np.floor(P / h).astype(np.int64)
+    idx -= idx.min(axis=0) - 2  # two empty voxels of padding on each side for the closing
+    grid = np.zeros(tuple(idx.max(axis=0) + 3), bool)
+    grid[tuple(idx.T)] = True
+    if close:
+        grid = _shifts6(_shifts6(grid, np.logical_or), np.logical_and) | grid
+    if fill:
+        from scipy import ndimage
+
+        grid = ndimage.binary_fill_holes(grid)
+    count = int(grid.sum())
+    interior = int(_shifts6(grid, np.logical_and).sum())
+    return (interior + boundary_weight * (count - interior)) * h**3, count
+
+
+def volumes(points, spv: float = SAMPLES_PER_VOXEL, hull: bool = True) -> dict:
+    """Both volume estimates of ``points`` (mm³ and cm³), with the voxel edge and spv used.
+
+    ``hull=False`` skips the convex hull and the hole filling (pure numpy, no scipy import, for
+    the build's quick estimate); the voxel edge then comes from a first occupancy pass at 4 mm
+    instead of the hull volume.
+    """
+    n = len(points)
+    if hull:
+        vh = hull_volume(points)
+    else:
+        vh = voxel_volume(points, 4.0, fill=False, boundary_weight=1.0)[0]
+    h = (vh * spv / n) ** (1.0 / 3.0)
+    vv, count = voxel_volume(points, h, fill=hull)
+    P = np.asarray(points)
+    rho = float(np.hypot(P[:, 0], P[:, 1]).max())
+    height = float(P[:, 2].max() - P[:, 2].min())
+    return {
+        "samples": n,
+        "hull_mm3": vh if hull else None,
+        "voxel_mm3": vv,
+        "hull_cm3": vh / 1e3 if hull else None,
+        "voxel_cm3": vv / 1e3,
+        "voxel_edge_mm": h,
+        "samples_per_voxel": spv,
+        "voxels": count,
+        "relative_difference": abs(vv - vh) / vh if hull else None,
+        "bounding_cylinder_cm3": math.pi * rho**2 * height / 1e3,
+        "bounding_box_cm3": float(np.prod(P.max(axis=0) - P.min(axis=0))) / 1e3,
+        "extent_mm": {"radius": rho, "z_min": float(P[:, 2].min()), "z_max": float(P[:, 2].max())},
+    }
+
+
+def projections(points, bins: int = 120, extent=None) -> dict:
+    """2D occupancy histograms of the samples on the xy, xz and yz planes (Fig. 7(c)).
+
+    Returns ``{"xy"|"xz"|"yz": (counts (bins, bins), edges_a, edges_b)}``.
+    """
+    P = np.asarray(points, float)
+    if extent is None:
+        m = float(np.abs(P).max()) * 1.02
+        extent = (-m, m)
+    out = {}
+    for name, (a, b) in {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}.items():
+        H, ea, eb = np.histogram2d(P[:, a], P[:, b], bins=bins, range=[extent, extent])
+        out[name] = (H, ea, eb)
+    return out
+
+
+# ----------------------------------------------------------------------------- dexterity
+
+
+@dataclass(frozen=True)
+class Dexterity:
+    """Dexterity at a point (paper Eq. Dex).
+
+    dex : float — ``H_c / 2`` with ``H_c = 1 - cos γ``.
+    half_angle : rad — ``γ``, cap half-angle about ``axis``.
+    axis : (3,) — cap centre (normalised mean of the directions).
+    coverage : float — area fraction of the sphere within ``grid_radius`` of a sampled direction.
+    directions : (k, 3) — the distinct reachable directions found.
+    reachable : bool — at least one IK start converged.
+    """
+
+    dex: float
+    half_angle: float
+    axis: np.ndarray
+    coverage: float
+    directions: np.ndarray
+    reachable: bool
+
+
+def _fibonacci(n: int) -> np.ndarray:
+    k = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * k / n
+    r = np.sqrt(1.0 - z * z)
+    phi = k * math.pi * (3.0 - math.sqrt(5.0))
+    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+
+
+def _reachable_directions(model: RobotModel, points, starts: int, seed: int):
+    """Directions of converged position-only IK solutions from random starts, per point."""
+    from .ik import FastIK
+
+    solver = FastIK(model, table_size=2000, max_iter=30)
+    pts = np.asarray(points, float).reshape(-1, 3)
+    X0 = sample_inputs(model, pts.shape[0] * starts, seed)
+    Pt = np.repeat(pts, starts, axis=0)
+    X, cost, ok, _ = solver._lm_batch(X0, Pt, None)
+    dirs = forward(model, X).directions
+    return dirs.reshape(pts.shape[0], starts, 3), ok.reshape(pts.shape[0], starts)
+
+
+def _dex_from(dirs, ok, grid, grid_radius):
+    d = dirs[ok]
+    if d.shape[0] == 0:
+        return Dexterity(0.0, 0.0, np.full(3, np.nan), 0.0, d, False)
+    mean = d.sum(axis=0)
+    nrm = np.linalg.norm(mean)
+    axis = mean / nrm if nrm > 1e-12 else d[0]
+    gamma = float(np.arccos(np.clip(d @ axis, -1.0, 1.0)).max())
+    cov = float((np.max(grid @ d.T, axis=1) >= math.cos(grid_radius)).mean())
+    return Dexterity((1.0 - math.cos(gamma)) / 2.0, gamma, axis, cov, d, True)
+
+
+def dexterity(model: RobotModel, point, starts: int = 256, seed: int = 0,
+              grid_radius: float = math.radians(5.0)) -> Dexterity:
+    """Spherical-cap dexterity at ``point`` (mm) from ``starts`` random IK starts."""
+    dirs, ok = _reachable_directions(model, [point], starts, seed)
+    return _dex_from(dirs[0], ok[0], _fibonacci(4000), grid_radius)
+
+
+def dexterity_map(model: RobotModel, plane: str = "xz", offset: float = 0.0, extent=(-60.0, 60.0),
+                  zextent=(-10.0, 72.0), cells: int = 25, starts: int = 64, seed: int = 0) -> dict:
+    """Dexterity on a grid over a workspace slice (``plane`` "xz" at ``y = offset``, or "xy" at
+    ``z = offset``).  Returns ``{"a", "b" (cell centres), "dex" (cells_b, cells_a; nan where no
+    start converged), "plane", "offset"}``.
+    """
+    a = np.linspace(*extent, cells)
+    b = np.linspace(*(zextent if plane == "xz" else extent), cells)
+    A_, B_ = np.meshgrid(a, b)
+    if plane == "xz":
+        pts = np.column_stack([A_.ravel(), np.full(A_.size, offset), B_.ravel()])
+    elif plane == "xy":
+        pts = np.column_stack([A_.ravel(), B_.ravel(), np.full(A_.size, offset)])
+    else:
+        raise ValueError(f"plane = {plane!r}: expected 'xz' or 'xy'")
+    dirs, ok = _reachable_directions(model, pts, starts, seed)
+    grid = _fibonacci(2000)
+    dex = np.array([(_dex_from(dirs[i], ok[i], grid, math.radians(5.0)).dex if ok[i].any() else np.nan)
+                    for i in range(pts.shape[0])])
+    return {"a": a, "b": b, "dex": dex.reshape(B_.shape), "plane": plane, "offset": offset}

@@ -1,0 +1,35 @@
+"""Shared fixtures: the paper's designs and the repository paths (keep this file small)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from catr_fab.io.design_toml import load_design
+
+REPO = Path(__file__).resolve().parent.parent
+TEMPLATES = REPO / "templates"
+
+
+@pytest.fixture(scope="session")
+def repo_root() -> Path:
+    return REPO
+
+
+@pytest.fixture(scope="session")
+def paper_robot():
+    """The embedded default design: the paper's dual-segment Table II/III robot (SPEC §8)."""
+    return load_design(None)
+
+
+@pytest.fixture(scope="session")
+def single_robot():
+    """``templates/paper-single-segment.toml``: the proximal segment alone."""
+    return load_design(TEMPLATES / "paper-single-segment.toml")
+
+
+@pytest.fixture(scope="session")
+def paper_toml_text() -> str:
+    """Text of ``templates/paper-dual-segment.toml``."""
+    return (TEMPLATES / "paper-dual-segment.toml").read_text("utf-8")

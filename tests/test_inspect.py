@@ -1,0 +1,234 @@
+"""Mesh inspection (issue 4): polygon moments, the paper design vs SPEC §2, files, foreign meshes."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from catr_fab import tolerances
+from catr_fab.inspection import inspect_mesh, topology, tube_reference
+from catr_fab.io.meshfiles import FORMATS, assembly_glb_bytes, mesh_bytes, read_mesh
+from catr_fab.mesh import robot_meshes, tube_mesh
+from catr_fab.sections import polygon_moments, spine_section
+
+# ------------------------------------------------------------------- polygon moments
+
+
+def _regular(n, R, cw=False):
+    t = 2 * math.pi * np.arange(n) / n
+    ring = np.column_stack([R * np.cos(t), R * np.sin(t)])
+    return ring[::-1] if cw else ring
+
+
+def test_rectangle_offset_and_rotated():
+    b, h, x0, y0 = 2.0, 0.5, 3.0, -1.0
+    ring = np.array([[x0, y0], [x0 + b, y0], [x0 + b, y0 + h], [x0, y0 + h]])
+    m = polygon_moments([ring])
+    np.testing.assert_allclose(m.area, b * h, rtol=1e-14)
+    np.testing.assert_allclose(m.centroid, (x0 + b / 2, y0 + h / 2), rtol=1e-14)
+    np.testing.assert_allclose([m.I_xx, m.I_yy, m.I_xy], [h * b**3 / 12, b * h**3 / 12, 0.0], rtol=1e-12, atol=1e-15)
+    # rotated by 30°: the tensor rotates, I_xy = (I_1 - I_2) sin(2a)/2 (Mohr)
+    a = math.radians(30)
+    Rm = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+    r = polygon_moments([ring @ Rm.T])
+    I1, I2 = h * b**3 / 12, b * h**3 / 12
+    np.testing.assert_allclose(r.I_xy, (I1 - I2) * math.sin(2 * a) / 2, rtol=1e-12)
+    np.testing.assert_allclose(r.central_along((math.cos(a), math.sin(a))), I1, rtol=1e-12)
+
+
+def test_triangle_centroid_and_moment():
+    m = polygon_moments([np.array([[0.0, 0.0], [3.0, 0.0], [0.0, 6.0]])])
+    np.testing.assert_allclose(m.area, 9.0, rtol=1e-14)
+    np.testing.assert_allclose(m.centroid, (1.0, 2.0), rtol=1e-14)
+    np.testing.assert_allclose(m.I_yy, 3.0 * 6.0**3 / 36, rtol=1e-12)   # b h³/36 about the centroid
+
+
+def test_regular_polygon_ring_with_clockwise_hole():
+    """Regular n-gon of circumradius R: A = n R² sin(2π/n)/2, I = n R⁴ sin α (2 + cos α)/24."""
+    n, Ro, Ri = 12, 1.3, 0.9
+    al = 2 * math.pi / n
+    I = lambda R: n * R**4 * math.sin(al) * (2 + math.cos(al)) / 24
+    m = polygon_moments([_regular(n, Ro), _regular(n, Ri, cw=True)])
+    np.testing.assert_allclose(m.area, n / 2 * math.sin(al) * (Ro**2 - Ri**2), rtol=1e-13)
+    np.testing.assert_allclose([m.I_xx, m.I_yy], [I(Ro) - I(Ri)] * 2, rtol=1e-12)
+    np.testing.assert_allclose(m.I_xy, 0.0, atol=1e-14)
+    with pytest.raises(ValueError):
+        polygon_moments([_regular(n, Ro, cw=True)])
+
+
+def test_annular_sector_converges_to_spec_section_2():
+    Ro, Ri, beta = 0.85, 0.75, 0.507
+    s = spine_section(Ro, Ri, beta)
+    errs = []
+    for K in (32, 64):
+        t = np.linspace(-beta / 2, beta / 2, K + 1)
+        ring = np.r_[np.column_stack([Ro * np.cos(t), Ro * np.sin(t)]),
+                     np.column_stack([Ri * np.cos(t[::-1]), Ri * np.sin(t[::-1])])]
+        m = polygon_moments([ring])
+        errs.append([m.area / s.area - 1, m.centroid[0] / s.neutral_offset - 1, m.I_yy / s.I_lateral - 1,
+                     m.I_xx / s.I_bend - 1])
+    errs = np.array(errs)
+    assert np.all(errs < 0)                                   # inscribed
+    np.testing.assert_allclose(errs[0] / errs[1], 4.0, rtol=0.01)   # second order in the step
+
+
+# ------------------------------------------------------------------ the paper design
+
+
+@pytest.fixture(scope="module")
+def paper_meshes(paper_robot):
+    return robot_meshes(paper_robot)   # default resolution, ≈ 1 s for the four tubes
+
+
+def test_paper_design_at_default_resolution_meets_2e4(paper_robot, paper_meshes):
+    """Issue 4 "Done when": every tube watertight, genus 1 + N, all quantities within 2e-4.
+
+    One slit per tube here (the middle one) to keep the test fast; the cells are identical, and
+    ``test_every_slit_of_one_tube_has_the_spine_section`` measures every slit.
+    """
+    for seg, which, tube in paper_robot.tubes():
+        m = paper_meshes[f"{seg.name}-{which}"]
+        res = inspect_mesh(m.vertices, m.faces, tube_reference(seg, which), slits=[tube.slits.N // 2])
+        assert res["watertight"], m.name
+        assert res["genus"] == 1 + tube.slits.N
+        rel = res["relative_error"]
+        values = [rel["volume"], rel["sections"]["annulus"]["I"], *rel["sections"]["spine"].values()]
+        assert all(abs(e) <= tolerances.MESH_CHECK_REL for e in values), (m.name, rel)
+        # ... and the check is real: the mesh was measured, not the formula copied (inscribed
+        # facets make every measured value smaller than the analytic one).
+        assert all(-tolerances.MESH_CHECK_REL < e < -1e-6 for e in values), (m.name, rel)
+        assert res["passed"] is True
+
+
+def test_a_wrong_beta_fails_the_check(paper_robot, paper_meshes):
+    seg = paper_robot.segments[0]
+    m = paper_meshes["proximal-outer"]
+    beta = seg.outer.slits.beta
+    # (the right beta passes: test_paper_design_at_default_resolution_meets_2e4)
+    # 0.1 % off in beta is 0.5 µm of arc on each spine edge — and the check sees it
+    bad = inspect_mesh(m.vertices, m.faces, tube_reference(seg, "outer", beta=beta * 1.001), slits=[0])
+    assert bad["passed"] is False
+    assert abs(bad["relative_error"]["sections"]["spine"]["area"]) > tolerances.MESH_CHECK_REL
+
+
+def test_every_slit_of_one_tube_has_the_spine_section(paper_robot):
+    seg = paper_robot.segments[1]
+    m = tube_mesh(seg, "outer", chord=4e-4)
+    res = inspect_mesh(m.vertices, m.faces, tube_reference(seg, "outer"), slits="all")
+    areas = np.array([s["area"] for s in res["details"]["slits"]])
+    assert len(areas) == seg.outer.slits.N
+    # congruent slits, the same mesh in every cell; manifold3d's CrossSection booleans round to
+    # a fixed grid (Clipper2), which leaves ~1e-8 relative between the slits
+    np.testing.assert_allclose(areas, areas[0], rtol=1e-7)
+
+
+# ------------------------------------------------------------------------------ files
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_files_are_deterministic_and_read_back(fmt, paper_robot, tmp_path):
+    seg = paper_robot.segments[1]
+    m = tube_mesh(seg, "inner", chord=4e-4)
+    a = mesh_bytes(fmt, m.vertices, m.faces, m.name)
+    b = mesh_bytes(fmt, m.vertices, m.faces, m.name)
+    assert a == b
+    assert b"uuid" not in a.lower()
+    path = tmp_path / f"{m.name}.{fmt}"
+    path.write_bytes(a)
+    V, F = read_mesh(path)
+    assert len(V) == len(m.vertices) and len(F) == len(m.faces)
+    res = inspect_mesh(V, F, tube_reference(seg, "inner"), slits=[0])
+    assert res["watertight"] and res["genus"] == 1 + seg.inner.slits.N
+    ref = inspect_mesh(m.vertices, m.faces, tube_reference(seg, "inner"), slits=[0])
+    # float32 files (STL, GLB) move vertices by ≤ 4e-6 mm at z ≈ 70 mm: volume within 1e-6;
+    # 3MF keeps 10 significant digits (≤ 1e-8 mm): within 1e-9
+    tol = 1e-9 if fmt == "3mf" else 1e-6
+    np.testing.assert_allclose(res["volume"], ref["volume"], rtol=tol, atol=0)
+
+
+def test_3mf_has_no_timestamp_and_says_millimetre(paper_robot):
+    import io
+    import zipfile
+
+    m = tube_mesh(paper_robot.segments[1], "inner", chord=4e-4)
+    data = mesh_bytes("3mf", m.vertices, m.faces, m.name)
+    with zipfile.ZipFile(io.BytesIO(data)) as z:
+        assert {i.date_time for i in z.infolist()} == {(1980, 1, 1, 0, 0, 0)}
+        assert b'unit="millimeter"' in z.read("3D/3dmodel.model")
+
+
+def test_assembly_glb_has_one_named_node_per_tube(paper_robot):
+    import io
+
+    import trimesh
+
+    from catr_fab.mesh import assembly_placement
+
+    meshes = robot_meshes(paper_robot, chord=4e-4)
+    place = assembly_placement(paper_robot)
+    items = [(name, m.vertices, m.faces, place[name]) for name, m in meshes.items()]
+    a = assembly_glb_bytes(items)
+    assert a == assembly_glb_bytes(items)
+    scene = trimesh.load(io.BytesIO(a), file_type="glb")
+    assert sorted(scene.geometry) == sorted(meshes)
+    # the distal outer tube's pattern starts at the proximal tip (z = L_p + tip)
+    z0 = scene.graph["distal-outer"][0][2, 3]
+    np.testing.assert_allclose(z0, place["distal-outer"], atol=1e-9)
+
+
+# ------------------------------------------------------------------ a foreign mesh
+
+
+def test_inspect_a_trimesh_annulus_written_by_trimesh(tmp_path):
+    import trimesh
+
+    n, ro, ri, h = 64, 0.4, 0.3, 5.0
+    ann = trimesh.creation.annulus(r_min=ri, r_max=ro, height=h, sections=n)
+    path = tmp_path / "annulus.stl"
+    ann.export(path)                      # trimesh's own STL writer
+    V, F = read_mesh(path)
+    res = inspect_mesh(V, F)
+    assert res["watertight"] and res["genus"] == 1
+    al = 2 * math.pi / n
+    # exact for the faceted annulus (float32 STL: rtol 1e-6)
+    np.testing.assert_allclose(res["volume"], n / 2 * math.sin(al) * (ro**2 - ri**2) * h, rtol=1e-6)
+    I = lambda R: n * R**4 * math.sin(al) * (2 + math.cos(al)) / 24
+    np.testing.assert_allclose(res["sections"]["annulus"]["I"], I(ro) - I(ri), rtol=1e-5)
+    assert res["sections"]["spine"] is None and res["analytic"] is None
+
+
+def test_topology_of_an_open_mesh():
+    V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
+    F = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3]])          # a tetrahedron missing one face
+    t = topology(V, F)
+    assert not t["closed"] and t["genus"] is None
+    res = inspect_mesh(V, F)
+    assert res["watertight"] is False
+    closed = np.vstack([F, [[0, 3, 2]]])
+    assert topology(V, closed)["genus"] == 0 and inspect_mesh(V, closed)["watertight"]
+
+
+# ------------------------------------------------------------------------------- CLI
+
+
+def test_cli_mesh_and_inspect(tmp_path, capsys):
+    from catr_fab.cli import main
+
+    out = tmp_path / "m"
+    assert main(["mesh", "-o", str(out), "--format", "stl,glb", "--chord", "4e-4"]) == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert "assembly.glb" in names and "proximal-outer.stl" in names and "distal-inner.glb" in names
+    capsys.readouterr()
+    assert main(["inspect", str(out / "distal-inner.stl"), "--tube", "distal-inner", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    for key in ("watertight", "genus", "volume", "sections", "analytic", "relative_error"):
+        assert key in data
+    assert set(data["sections"]["spine"]) >= {"area", "neutral_offset", "I_lateral", "I_bend"}
+    assert set(data["analytic"]["sections"]["annulus"]) == {"I"}
+    assert data["genus"] == 75
+    assert main(["inspect", str(tmp_path / "missing.stl"), "--json"]) == 2
+    assert main(["inspect", str(out / "distal-inner.stl"), "--tube", "nope-outer", "--json"]) == 2

@@ -1,0 +1,411 @@
+"""Slit optimiser (issue 5; paper Sec. III; SPEC §5).
+
+Expected values come from closed forms (Table I bounds, sector formulas written out here) or from
+an independent brute-force evaluation of the original variables, never from the optimiser.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from catr_fab.analysis import analyse
+from catr_fab.checks import spine_fibre_distance
+from catr_fab.cli import main
+from catr_fab.design import TABLE1_BOUNDS
+from catr_fab.errors import InputError
+from catr_fab.io.design_toml import dumps_design, loads_design
+from catr_fab.optimise import Pick, PairModel, formulation_for, optimise_robot, pick_knee, relaxation_bound, trace_front
+from catr_fab.optimise.model import TABLE_III, evaluate_point
+from catr_fab.optimise.run import _segment_with
+from catr_fab.pattern import cut_sheet
+
+TWO_PI = 2 * math.pi
+
+
+def _with_material(robot, name):
+    m = robot.materials[name]
+    return dataclasses.replace(robot, segments=tuple(
+        dataclasses.replace(s, outer=dataclasses.replace(s.outer, material=m),
+                            inner=dataclasses.replace(s.inner, material=m)) for s in robot.segments))
+
+
+@pytest.fixture(scope="module")
+def nitinol(paper_robot):
+    return _with_material(paper_robot, "NiTi")
+
+
+@pytest.fixture(scope="module")
+def spring(paper_robot):
+    return _with_material(paper_robot, "SS304-spring")
+
+
+@pytest.fixture(scope="module")
+def results(paper_robot, nitinol, spring):
+    return {
+        "paper": optimise_robot(paper_robot, "paper"),
+        "NiTi": optimise_robot(nitinol, "physical"),
+        "SS304-spring": optimise_robot(spring, "physical"),
+    }
+
+
+# ------------------------------------------------------------------ closed forms the model uses
+
+
+def _d(R_o, R_i, b):
+    """Sector centroid, SPEC §2, written out independently of catr_fab.sections."""
+    return 4 * np.sin(b / 2) * (R_o**3 - R_i**3) / (3 * b * (R_o**2 - R_i**2))
+
+
+def _I(R_o, R_i, b):
+    return (R_o**4 - R_i**4) * (b - np.sin(b)) / 8
+
+
+def _c(R_o, R_i, b):
+    d = _d(R_o, R_i, b)
+    x_min = np.where(np.cos(b / 2) >= 0, R_i * np.cos(b / 2), R_o * np.cos(b / 2))
+    return np.maximum(R_o - d, d - x_min)
+
+
+def test_fibre_distance_beyond_half_turn():
+    # β = 3π/2: the sector edge lies at angle 3π/4, its outer corner at x = R_o cos(3π/4).
+    R_o, R_i, b = 0.85, 0.75, 1.5 * math.pi
+    d = _d(R_o, R_i, b)
+    np.testing.assert_allclose(spine_fibre_distance(R_o, R_i, b), d + R_o / math.sqrt(2), rtol=1e-14)
+    # β small: the farthest fibre is the inner edge or the outer crown, about half the wall.
+    assert 0.04 < float(spine_fibre_distance(R_o, R_i, 1e-3)) < 0.06
+
+
+def test_both_paper_objectives_improve_with_beta():
+    # The fact behind the degenerate paper front: d(β) strictly decreasing, I(β) increasing.
+    b = np.linspace(1e-3, TWO_PI - 1e-3, 4001)
+    for R_o, R_i in ((0.85, 0.75), (0.7, 0.6), (0.55, 0.45), (0.4, 0.3)):
+        assert np.all(np.diff(_d(R_o, R_i, b)) < 0)
+        assert np.all(np.diff(_I(R_o, R_i, b)) > 0)
+
+
+# --------------------------------------------------------------------------- paper formulation
+
+
+@pytest.mark.parametrize("k", [0, 1])
+def test_paper_front_is_one_point_at_the_beta_cap(results, paper_robot, k):
+    r = results["paper"].segments[k]
+    seg = paper_robot.segments[k]
+    assert r.front.degenerate and len(r.front.points) == 1
+    p = r.front.points[0]
+    cap = TWO_PI - 1e-3
+    assert p.outer.beta == pytest.approx(cap, abs=1e-7) and p.inner.beta == pytest.approx(cap, abs=1e-7)
+    # Largest closure value inside Table I: d_s^i = 0.06 and the integer N with d_g ≥ 0.3 closest to it.
+    N = math.floor(seg.length / (0.06 + 0.3))
+    assert p.K == pytest.approx(N * 0.06, rel=1e-9)
+    assert p.inner.N == N and p.inner.d_s == pytest.approx(0.06)
+    # Both objectives at their infimum over the box: f2 is the two near-full annuli.
+    I_cap = _I(seg.outer.R_o, seg.outer.R_i, cap) + _I(seg.inner.R_o, seg.inner.R_i, cap)
+    assert p.f2 == pytest.approx(1 / I_cap, rel=1e-9)
+    assert any("no interior optimum" in n for n in r.notes)
+
+
+@pytest.mark.parametrize("k", [0, 1])
+def test_table_iii_weakly_dominated_under_paper_formulation(results, k):
+    r = results["paper"].segments[k]
+    assert len(r.table_iii) == 2
+    for t in r.table_iii:
+        ok = [p for p in r.front.points if p.f1 <= t["f1"] * (1 + 1e-3) and p.f2 <= t["f2"] * (1 + 1e-3)]
+        assert ok, t["label"]
+        assert t["dominated_by"] is not None
+
+
+def test_table_iii_objectives_closed_form(paper_robot):
+    # f1 = L (d_o + d_i) cos θ_s^o / (N_o d_s^o), f2 = 1/(I_o + I_i) with Table III as printed.
+    seg = paper_robot.segments[0]
+    o, i = TABLE_III["proximal"]["outer"], TABLE_III["proximal"]["inner"]
+    form = formulation_for(seg, "paper", 0.02, 0.01)
+    from catr_fab.optimise.model import TubeParameters
+
+    pt = evaluate_point(seg, form, TubeParameters(**o), TubeParameters(**i), printed=True)
+    dd = _d(0.85, 0.75, o["beta"]) + _d(0.7, 0.6, i["beta"])
+    assert pt.f1 == pytest.approx(30 * dd * math.cos(o["theta_s"]) / (o["N"] * o["d_s"]), rel=1e-12)
+    assert pt.f2 == pytest.approx(1 / (_I(0.85, 0.75, o["beta"]) + _I(0.7, 0.6, i["beta"])), rel=1e-12)
+    bad = {c["name"] for c in pt.violated}
+    # As printed, Table III leaves Table I (outer θ_s = 64.4° > 60°) and N is not an integer.
+    assert {"theta_s-max.outer", "N-integer.outer", "N-integer.inner"} <= bad
+    assert not {"coupling.outer", "coupling.inner", "closure"} & bad
+
+
+# ------------------------------------------------------------------------ physical formulation
+
+
+def test_annealed_ss304_is_infeasible_and_says_why(paper_robot):
+    with pytest.raises(InputError) as exc:
+        optimise_robot(paper_robot, "physical")
+    msg = str(exc.value)
+    assert "SS304" in msg and "strain" in msg and "0.11%" in msg
+
+
+@pytest.mark.parametrize("material", ["NiTi", "SS304-spring"])
+@pytest.mark.parametrize("k", [0, 1])
+def test_every_front_design_satisfies_every_constraint(results, material, k):
+    res = results[material]
+    r = res.segments[k]
+    assert len(r.front.points) >= 20
+    seg = res.robot.segments[k]
+    for p in r.front.points:
+        assert not p.violated, [c["name"] for c in p.violated]
+        for t in (p.outer, p.inner):
+            assert isinstance(t.N, int) and t.n in (1, 3, 5)
+        # Through the design model and the checks, independently of the optimiser's own rows.
+        robot = dataclasses.replace(res.robot, segments=(_segment_with(seg, p),))
+        back = loads_design(dumps_design(robot))
+        errors = [c for c in analyse(back)["checks"] if c["level"] == "error"]
+        assert not errors, errors
+        for c in analyse(back)["checks"]:
+            if c["id"] in ("spine-strain", "theta-up-stroke", "web", "tenon-neck", "spine-width"):
+                assert c["level"] == "info", c["message"]
+    # The front is sorted and non-dominated.
+    f1 = [p.f1 for p in r.front.points]
+    f2 = [p.f2 for p in r.front.points]
+    assert all(a < b for a, b in zip(f1, f1[1:])) and all(a > b for a, b in zip(f2, f2[1:]))
+
+
+@pytest.mark.parametrize("material", ["NiTi", "SS304-spring"])
+def test_chosen_design_cuts(results, material):
+    robot = loads_design(dumps_design(results[material].robot))
+    for seg, which, _ in robot.tubes():
+        sheet = cut_sheet(seg, which)
+        assert len(sheet.layers["CUT"]) == seg.tube(which).slits.N
+
+
+def test_pick_by_angle(nitinol, results):
+    res = optimise_robot(nitinol, "physical", pick=Pick("angle", 175.0))
+    for r, ref in zip(res.segments, results["NiTi"].segments):
+        assert math.degrees(r.chosen.theta_up) >= 175.0 - 1e-9
+        # No traced design with θ_up ≥ 175° is stiffer (smaller f2) than the pick.
+        ok = [p.f2 for p in ref.front.points if math.degrees(p.theta_up) >= 175.0]
+        assert r.chosen.f2 <= min(ok) * (1 + 1e-9)
+
+
+def test_knee_of_a_synthetic_front():
+    class P:
+        def __init__(self, f1, f2):
+            self.f1, self.f2 = f1, f2
+
+    # A front with a sharp corner at (2, 2) between (1, 100) and (100, 1).
+    pts = [P(1, 100), P(1.5, 10), P(2, 2), P(10, 1.5), P(100, 1)]
+    assert pick_knee(pts) == 2
+
+
+# -------------------------------------------------------------------------- brute force grid
+
+
+def _brute_force(seg, limits, stroke, m, kerf, nb=24, nN=4):
+    """Every grid combination of the original variables, constraints evaluated directly."""
+    L = seg.length
+    B = TABLE1_BOUNDS
+    (Ro_o, Ri_o), (Ro_i, Ri_i) = (seg.outer.R_o, seg.outer.R_i), (seg.inner.R_o, seg.inner.R_i)
+    Ns = np.arange(46, 91, nN, dtype=float)
+    ths = np.linspace(*B["theta_s"], 5)
+    dhs = np.array(B["d_h"])
+    dss = np.linspace(*B["d_s"], 4)
+    ns = np.array([1.0, 3.0, 5.0])
+
+    def tube_ok(R_o, R_i, b, n, N, ds, dh, th):
+        a = dh / np.tan(th)
+        ls = (TWO_PI - b) * R_o / (2 * n) + a          # coupling, 1st line
+        dg = L / N - ds                                 # coupling, 2nd line
+        neck = ls - 2 * a
+        ok = (ds >= B["d_s"][0]) & (ds <= B["d_s"][1]) & (dg >= B["d_g"][0]) & (dg <= B["d_g"][1])
+        ok &= (ls >= B["l_s"][0]) & (ls <= B["l_s"][1])
+        ok &= (neck >= m) & (neck - ds * np.tan(th / 2) >= m) & (neck >= ds)
+        ok &= (dg - dh >= m) & (b * R_i >= m) & (ds >= kerf)
+        return ok
+
+    g = np.meshgrid(np.linspace(0.05, TWO_PI - 0.05, nb), ns, Ns, dss, dhs, ths, indexing="ij")
+    bo, no, No, dso, dho, tho = (x.ravel() for x in g)
+    ok = tube_ok(Ro_o, Ri_o, bo, no, No, dso, dho, tho)
+    bo, K = bo[ok], (No * dso / np.cos(tho))[ok]
+    # The pair only sees the outer tube through (β_o, K): drop exact duplicates.
+    bo, K = np.unique(np.column_stack([bo, K]), axis=0).T
+    g = np.meshgrid(np.linspace(0.05, TWO_PI - 0.05, nb), ns, Ns, dhs, ths, indexing="ij")
+    bi, ni, Ni, dhi, thi = (x.ravel() for x in g)
+    out_f1, out_f2 = [], []
+    for s in range(0, bo.size, 400):
+        Kc = K[s:s + 400, None]
+        dsi = Kc / Ni[None, :]                          # the closure fixes the inner slit width
+        ok = tube_ok(Ro_i, Ri_i, bi[None, :], ni[None, :], Ni[None, :], dsi, dhi[None, :], thi[None, :])
+        dd = _d(Ro_o, Ri_o, bo[s:s + 400, None]) + _d(Ro_i, Ri_i, bi[None, :])
+        theta = Kc / dd
+        ok &= Kc <= stroke
+        ok &= theta * _c(Ro_o, Ri_o, bo[s:s + 400, None]) / L <= limits[0]
+        ok &= theta * _c(Ro_i, Ri_i, bi[None, :]) / L <= limits[1]
+        f1 = (L / theta)[ok]
+        f2 = (1 / (_I(Ro_o, Ri_o, bo[s:s + 400, None]) + _I(Ro_i, Ri_i, bi[None, :])))
+        f2 = np.broadcast_to(f2, ok.shape)[ok]
+        out_f1.append(f1)
+        out_f2.append(f2)
+    f1, f2 = np.concatenate(out_f1), np.concatenate(out_f2)
+    # Non-dominated grid points only (the others are dominated by these).
+    order = np.lexsort((f2, f1))
+    keep, best = [], np.inf
+    for k in order:
+        if f2[k] < best:
+            keep.append(k)
+            best = f2[k]
+    return f1[keep], f2[keep], int(ok.size)
+
+
+@pytest.mark.parametrize("material,k", [("NiTi", 0), ("SS304-spring", 1)])
+def test_no_grid_point_dominates_the_front(nitinol, spring, material, k):
+    robot = nitinol if material == "NiTi" else spring
+    seg = robot.segments[k]
+    form = formulation_for(seg, "physical", robot.rules.min_feature, 0.01)
+    front = trace_front(PairModel(seg, form), min_points=200, max_points=300)
+    g1, g2, _ = _brute_force(seg, form.strain_limit, form.stroke_pull, form.feature, 0.01)
+    assert g1.size >= 2  # the coarsened grid does reach the feasible region
+    F1 = np.array([p.f1 for p in front.points])
+    F2 = np.array([p.f2 for p in front.points])
+    worst = 0.0
+    for a, b in zip(g1, g2):
+        # The best a front point does in f1 among those no worse than 0.5 % in f2.
+        near = F2 <= b * 1.005
+        assert near.any(), (a, b)
+        worst = max(worst, F1[near].min() / a - 1.0)
+    # 0.5 %: the issue's bar; the 1e-8 rad zoom leaves the front far inside it.
+    assert worst <= 0.005, worst
+
+
+# ------------------------------------------------------------------ relaxation and cross-check
+
+
+def test_relaxation_bounds_the_integer_optimum(results, paper_robot):
+    import cvxpy as cp
+
+    seg = paper_robot.segments[0]
+    pm = PairModel(seg, formulation_for(seg, "paper", 0.02, 0.01))
+    p = results["paper"].segments[0].chosen
+    rel = relaxation_bound(pm, p.outer.beta, p.inner.beta)
+    # Continuous N: the inner density L d_s/(d_s + d_g) peaks at d_s = 0.06, d_g = 0.3 (closed form).
+    assert rel["tube_density_relaxed"]["inner"] == pytest.approx(30 * 0.06 / 0.36, rel=1e-6)
+    assert rel["K_integer"] <= rel["K_relaxed"] * (1 + 1e-9)
+    assert rel["integrality_gap"] == pytest.approx(1 - 4.98 / 5.0, abs=1e-6)
+    # The same linear-fractional program as a DQCP (quasilinear ratio) agrees.
+    ds, dg = cp.Variable(pos=True), cp.Variable(pos=True)
+    prob = cp.Problem(cp.Maximize(30 * ds / (ds + dg)), [ds >= 0.03, ds <= 0.06, dg >= 0.3, dg <= 0.6])
+    prob.solve(qcp=True, low=0.0, high=30.0)
+    assert prob.value == pytest.approx(rel["tube_density_relaxed"]["inner"], rel=1e-4)
+
+
+def test_nsga2_finds_nothing_better(nitinol):
+    """pymoo's NSGA-II on the original variables as an independent cross-check (small run)."""
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.core.problem import Problem
+    from pymoo.optimize import minimize
+
+    seg = nitinol.segments[0]
+    form = formulation_for(seg, "physical", nitinol.rules.min_feature, 0.01)
+    front = trace_front(PairModel(seg, form), min_points=200, max_points=300)
+    F1 = np.array([p.f1 for p in front.points])
+    F2 = np.array([p.f2 for p in front.points])
+    B = TABLE1_BOUNDS
+    L = seg.length
+    (Ro_o, Ri_o), (Ro_i, Ri_i) = (seg.outer.R_o, seg.outer.R_i), (seg.inner.R_o, seg.inner.R_i)
+
+    class Pair(Problem):
+        # x = β_o, β_i, N_o, N_i, n_o index, n_i index, d_s^o, θ_s^o, θ_s^i (d_h at its minimum;
+        # d_s^i from the closure).  Integers by rounding inside the evaluation.
+        def __init__(self):
+            super().__init__(n_var=9, n_obj=2, n_ieq_constr=1,
+                             xl=[0.05, 0.05, 45.5, 45.5, -0.49, -0.49, 0.03, B["theta_s"][0], B["theta_s"][0]],
+                             xu=[6.2, 6.2, 90.49, 90.49, 2.49, 2.49, 0.06, B["theta_s"][1], B["theta_s"][1]])
+
+        def _evaluate(self, X, out, *args, **kwargs):
+            bo, bi, No, Ni = X[:, 0], X[:, 1], np.round(X[:, 2]), np.round(X[:, 3])
+            no, ni = 2 * np.round(X[:, 4]) + 1, 2 * np.round(X[:, 5]) + 1
+            dso, tho, thi = X[:, 6], X[:, 7], X[:, 8]
+            K = No * dso / np.cos(tho)
+            dsi = K / Ni
+            viol = np.zeros(len(X))
+            for R_o, R_i, b, n, N, ds, th in ((Ro_o, Ri_o, bo, no, No, dso, tho), (Ro_i, Ri_i, bi, ni, Ni, dsi, thi)):
+                a = 0.25 / np.tan(th)
+                ls = (TWO_PI - b) * R_o / (2 * n) + a
+                dg = L / N - ds
+                neck = ls - 2 * a
+                for g in (0.03 - ds, ds - 0.06, 0.3 - dg, dg - 0.6, 0.1 - ls, ls - 0.7, 0.02 - neck,
+                          0.02 - (neck - ds * np.tan(th / 2)), ds - neck, 0.02 - (dg - 0.25), 0.02 - b * R_i):
+                    viol += np.maximum(g, 0)
+            dd = _d(Ro_o, Ri_o, bo) + _d(Ro_i, Ri_i, bi)
+            theta = K / dd
+            viol += np.maximum(K - 2.5, 0)
+            viol += np.maximum(theta * _c(Ro_o, Ri_o, bo) / L - 0.06, 0)
+            viol += np.maximum(theta * _c(Ro_i, Ri_i, bi) / L - 0.06, 0)
+            out["F"] = np.column_stack([L / theta, 1 / (_I(Ro_o, Ri_o, bo) + _I(Ro_i, Ri_i, bi))])
+            out["G"] = viol[:, None] - 1e-12
+
+    res = minimize(Pair(), NSGA2(pop_size=60), ("n_gen", 60), seed=1, verbose=False)
+    assert res.F is not None and len(res.F) > 0
+    for a, b in res.F:
+        near = F2 <= b * 1.005
+        assert near.any() and F1[near].min() <= a * 1.005, (a, b)
+
+
+# --------------------------------------------------------------------------------------- CLI
+
+
+def test_cli_optimise_writes_deterministic_outputs(tmp_path, capsys):
+    import json
+
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert main(["optimise", "-o", str(a), "--material", "NiTi", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert main(["optimise", "-o", str(b), "--material", "NiTi", "--quiet"]) == 0
+    names = ["pareto.csv", "design.toml", "front.svg", "front.png", "summary.json"]
+    for n in names:
+        assert (a / n).read_bytes() == (b / n).read_bytes(), n
+    robot = loads_design((a / "design.toml").read_text())
+    assert robot.name == "paper-dual-segment-optimised"
+    assert summary["checks"]["errors"] == []
+    rows = (a / "pareto.csv").read_text().splitlines()
+    assert len(rows) - 1 == sum(s["points"] for s in summary["segments"])
+    assert sum(r.split(",")[2] == "1" for r in rows[1:]) == 2  # one chosen design per segment
+
+
+def test_cli_optimise_bad_input(tmp_path, capsys):
+    assert main(["optimise", "-o", str(tmp_path), "--material", "Unobtainium"]) == 2
+    assert "Unobtainium" in capsys.readouterr().err
+    assert main(["optimise", "-o", str(tmp_path)]) == 2          # annealed SS304: infeasible
+    assert "strain" in capsys.readouterr().err
+    assert main(["optimise", "-o", str(tmp_path), "--pick", "angle:x"]) == 2
+
+
+def test_custom_material_from_the_design_file_and_theta_cap(paper_toml_text):
+    text = paper_toml_text + '\n[materials.SS304-hard]\nE = 193000.0\nstrain_limit = 0.008\n'
+    robot = loads_design(text)
+    with pytest.raises(InputError, match="θ_up cap 60.0°"):
+        optimise_robot(robot, "physical", material="SS304-hard", theta_max=60.0)
+    res = optimise_robot(robot, "physical", material="SS304-hard", theta_max=150.0)
+    back = loads_design(dumps_design(res.robot))
+    for seg, which, tube in back.tubes():
+        assert tube.material.name == "SS304-hard" and tube.material.strain_limit == 0.008
+    for r in res.segments:
+        for p in r.front.points:
+            assert max(p.strain) <= 0.008 * (1 + 1e-12)
+            assert math.degrees(p.theta_up) <= 150.0 * (1 + 1e-12)
+            assert not p.violated
+
+
+def test_pick_by_eps_is_the_stage_two_solution(nitinol, results):
+    res = optimise_robot(nitinol, "physical", pick=Pick("eps", 1.05))
+    for r in res.segments:
+        c = r.chosen
+        assert c.f2 <= 1.05 * r.front.f2m * (1 + 1e-9)
+        # Any traced design meeting the same ε-constraint has f1 at least the pick's.
+        ok = [p.f1 for p in r.front.points if p.f2 <= 1.05 * r.front.f2m]
+        assert c.f1 <= min(ok) * (1 + 1e-9)
+
+
+def test_cli_kerf_default_matches_the_library():
+    from catr_fab.optimise import DEFAULT_KERF
+
+    assert DEFAULT_KERF == pytest.approx(0.01)

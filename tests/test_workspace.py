@@ -1,0 +1,119 @@
+"""Workspace volume (two methods) and spherical-cap dexterity (SPEC §6), against closed forms."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from catr_fab.kinematics import RobotModel
+from catr_fab.workspace import (
+    _dex_from,
+    _shifts6,
+    _fibonacci,
+    dexterity,
+    hull_volume,
+    projections,
+    sample_tips,
+    voxel_volume,
+    volumes,
+)
+
+
+@pytest.fixture(scope="module")
+def model(paper_robot):
+    return RobotModel.from_design(paper_robot)
+
+
+def _ball(n, r, seed=0):
+    rng = np.random.default_rng(seed)
+    v = rng.normal(size=(n, 3))
+    v /= np.linalg.norm(v, axis=1)[:, None]
+    return v * r * rng.random(n)[:, None] ** (1 / 3)
+
+
+def test_hull_of_a_ball():
+    P = _ball(200_000, 10.0)
+    # hull of n uniform points in a ball: deficit ∝ n^(-2/3) (Rényi–Sulanke), ≈ 1 % at 200k
+    assert hull_volume(P) == pytest.approx(4 / 3 * math.pi * 1000, rel=2e-2)
+    assert hull_volume(P) < 4 / 3 * math.pi * 1000  # a hull of inside points is smaller
+
+
+def test_voxel_volume_of_a_box_and_its_holes():
+    g = np.arange(0.25, 10, 0.5)  # centres of 0.5 mm voxels filling [0, 10]³
+    X, Y, Z = np.meshgrid(g, g, g, indexing="ij")
+    P = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
+    # voxels that tile the box exactly: count the boundary ones whole
+    v, count = voxel_volume(P, 0.5, close=False, fill=False, boundary_weight=1.0)
+    assert count == 20**3 and v == pytest.approx(1000.0, rel=1e-12)
+    v_half, _ = voxel_volume(P, 0.5, close=False, fill=False)
+    assert v_half == pytest.approx(1000.0 - 0.5 * (20**3 - 18**3) * 0.125, rel=1e-12)
+    # remove an interior block of samples: raw occupancy sees a hole, closing+filling does not
+    hole = np.all((P > 4) & (P < 6), axis=1)
+    v_raw, _ = voxel_volume(P[~hole], 0.5, close=False, fill=False, boundary_weight=1.0)
+    v_fill, _ = voxel_volume(P[~hole], 0.5, close=True, boundary_weight=1.0)
+    assert v_raw == pytest.approx(1000.0 - 8.0, rel=1e-12)
+    assert v_fill == pytest.approx(1000.0, rel=1e-12)
+
+
+def test_numpy_morphology_equals_scipy_ndimage():
+    """The build's scipy-free closing/erosion are ndimage's with the default cross element."""
+    from scipy import ndimage
+
+    rng = np.random.default_rng(0)
+    g = np.zeros((20, 20, 20), bool)
+    g[2:-2, 2:-2, 2:-2] = rng.random((16, 16, 16)) < 0.7
+    np.testing.assert_array_equal(_shifts6(g, np.logical_and), ndimage.binary_erosion(g))
+    closed = _shifts6(_shifts6(g, np.logical_or), np.logical_and) | g
+    np.testing.assert_array_equal(closed, ndimage.binary_closing(g) | g)
+
+
+def test_voxel_of_a_ball_converges_to_the_ball():
+    P = _ball(400_000, 10.0, seed=1)
+    v = volumes(P, spv=50)
+    # voxel edge 0.8 mm on a 10 mm ball: whole boundary voxels would add 3h/2r ≈ 12 %; counted
+    # half, the residual (curvature, sampling) is a few %
+    assert v["voxel_mm3"] == pytest.approx(4 / 3 * math.pi * 1000, rel=0.05)
+    assert v["samples_per_voxel"] == 50
+
+
+def test_paper_workspace_two_methods_roughly_agree(model):
+    P, N = sample_tips(model, 60_000, seed=3)
+    v = volumes(P)
+    # small sample: the methods differ by ~10 %; the benchmark shows < 5 % at 2M samples
+    assert v["relative_difference"] < 0.2
+    assert v["hull_cm3"] < v["bounding_cylinder_cm3"] < v["bounding_box_cm3"]
+    # the reach: L_p + L_d + q_d,max = 70 mm along z
+    assert v["extent_mm"]["z_max"] <= 70.0 + 1e-9
+    np.testing.assert_allclose(np.linalg.norm(N, axis=1), 1.0, atol=1e-12)
+
+
+def test_projections_count_every_sample(model):
+    P, _ = sample_tips(model, 5000, seed=4)
+    pr = projections(P, bins=40)
+    for name in ("xy", "xz", "yz"):
+        H, ea, eb = pr[name]
+        assert H.shape == (40, 40) and H.sum() == 5000
+
+
+def test_dex_of_a_cap_of_directions():
+    """Directions filling a cap of half-angle 60°: Dex = (1 - cos 60°)/2 = 1/4."""
+    d = _fibonacci(20000)
+    axis = np.array([0.0, 0.0, 1.0])
+    cap = d[d @ axis >= math.cos(math.radians(60.0))]
+    res = _dex_from(cap, np.ones(len(cap), bool), _fibonacci(2000), math.radians(5.0))
+    # the grid's outermost point sits within ~0.5° of the cap edge
+    assert res.dex == pytest.approx(0.25, abs=0.005)
+    np.testing.assert_allclose(res.axis, axis, atol=1e-3)
+    # covered = the cap widened by the 5° grid radius: (1 - cos 65°)/2, grid-sampled (2000 points)
+    assert res.coverage == pytest.approx((1 - math.cos(math.radians(65.0))) / 2, abs=0.01)
+
+
+def test_dexterity_at_points(model):
+    inner = dexterity(model, [20.0, 0.0, 40.0], starts=64)
+    assert inner.reachable and 0.0 < inner.dex <= 1.0
+    tip = dexterity(model, [0.0, 0.0, 69.999], starts=64)  # fully extended: almost one direction
+    assert tip.reachable and tip.dex < inner.dex and tip.dex < 0.01
+    out = dexterity(model, [0.0, 0.0, 120.0], starts=16)
+    assert not out.reachable and out.dex == 0.0
