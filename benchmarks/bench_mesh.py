@@ -28,6 +28,19 @@ def _rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+def _fresh_process_rss() -> tuple[float, float]:
+    """Max RSS (MB) of a fresh interpreter after the imports, and after meshing all four tubes."""
+    import subprocess
+
+    code = ("import resource, catr_fab.mesh, catr_fab.pattern, manifold3d, shapely, scipy.sparse.csgraph;"
+            "from catr_fab.io.design_toml import load_design; r = load_design(None);"
+            "a = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss;"
+            "catr_fab.mesh.robot_meshes(r);"
+            "b = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss; print(a / 1024, b / 1024)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    return float(out[0]), float(out[1])
+
+
 def bench_meshing(robot, repeats: int) -> None:
     from catr_fab.mesh import DEFAULT_CHORD, _tube_mesh_cached, robot_meshes
 
@@ -42,12 +55,11 @@ def bench_meshing(robot, repeats: int) -> None:
             times.append(time.perf_counter() - t)
         rows.append((validate, min(times), statistics.median(times), meshes))
     _tube_mesh_cached.cache_clear()
-    rss0 = _rss_mb()
     tracemalloc.start()
     meshes = robot_meshes(robot)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    rss1 = _rss_mb()
+    rss0, rss1 = _fresh_process_rss()
 
     print(f"### Meshing the paper design, default chord {DEFAULT_CHORD:g} mm ({repeats} repeats)\n")
     print("| validation | best s | median s |")
@@ -65,7 +77,7 @@ def bench_meshing(robot, repeats: int) -> None:
               f"{len(m.vertices):,} | {m.genus} |")
     print(f"| **all four** | | | **{total:,}** | | |")
     print(f"\nPeak memory while meshing all four: tracemalloc {peak / 2**20:.0f} MB; "
-          f"process max RSS {rss1:.0f} MB (was {rss0:.0f} MB before).\n")
+          f"a fresh process's max RSS {rss1:.0f} MB after meshing, {rss0:.0f} MB after the imports alone.\n")
 
 
 def bench_files_and_inspection(robot) -> None:

@@ -30,12 +30,15 @@ def with_material(robot, name):
 
 
 def best_of(fn, n=3):
-    best, out = math.inf, None
+    """Best wall time and best process CPU time of ``n`` runs (CPU time shows the cost without
+    the other jobs that share the cores)."""
+    best, cpu, out = math.inf, math.inf, None
     for _ in range(n):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         out = fn()
         best = min(best, time.perf_counter() - t)
-    return best, out
+        cpu = min(cpu, time.process_time() - c)
+    return (best, cpu), out
 
 
 def nsga2_crosscheck(seg, form, front, pop=100, gens=150, seed=1):
@@ -120,10 +123,11 @@ def main():
     t = time.perf_counter()
     optimise_robot(with_material(paper, "NiTi"), "physical")
     e2e = time.perf_counter() - t
-    print("| pair / material / formulation | front points | ε-solves | trace time (s) | NSGA-II cross-check |")
-    print("|---|---|---|---|---|")
-    for name, pts, solves, dt, ns in rows:
-        print(f"| {name} | {pts} | {solves} | {dt:.2f} | {ns} |")
+    print(f"load average: {open('/proc/loadavg').read().split()[0]}")
+    print("| pair / material / formulation | front points | ε-solves | trace wall (s) | trace CPU (s) | NSGA-II cross-check |")
+    print("|---|---|---|---|---|---|")
+    for name, pts, solves, (dt, cpu), ns in rows:
+        print(f"| {name} | {pts} | {solves} | {dt:.2f} | {cpu:.2f} | {ns} |")
     print(f"\nend to end, both segments, NiTi, incl. cvxpy import and relaxation bounds: {e2e:.2f} s")
 
 

@@ -1,4 +1,5 @@
-"""Workspace benchmark (issue 6): volume convergence by two methods, the paper's 870 cm³,
+"""Workspace benchmark (issue 6): volume convergence by two methods (voxel occupancy, alpha
+shape; convex hull as an upper bound), the paper's 870 cm³,
 2D projections (Fig. 7(c)) and a dexterity map.
 
 Run: ``python benchmarks/bench_workspace.py [--max 8000000] [--json]``.  Writes
@@ -17,7 +18,8 @@ import numpy as np
 
 from catr_fab.io.design_toml import load_design
 from catr_fab.kinematics import RobotModel
-from catr_fab.workspace import PAPER_VOLUME_CM3, dexterity_map, hull_volume, projections, sample_tips, volumes
+from catr_fab.workspace import (ALPHA, PAPER_VOLUME_CM3, dexterity_map, hull_volume, projections, sample_tips,
+                                volumes)
 
 HERE = Path(__file__).resolve().parent
 
@@ -65,7 +67,8 @@ def main(argv=None) -> int:
     rows = []
     for n in ns:
         t0 = time.perf_counter()
-        v = volumes(P[:n])
+        # the alpha shape's Delaunay costs ~40 s per million points: up to 1M samples
+        v = volumes(P[:n], alpha=ALPHA if n <= 1_000_000 else None)
         v["seconds"] = time.perf_counter() - t0
         rows.append(v)
     # What would it take to reach the paper's 870 cm³?  An active proximal translation q_p.
@@ -85,11 +88,14 @@ def main(argv=None) -> int:
         json.dump(summary, sys.stdout, indent=2, default=float)
         return 0
     print(f"sampled {ns[-1]} tips in {t_sample:.1f} s")
-    print("| samples | hull (cm³) | voxel (cm³) | voxel edge (mm) | difference | bounding cylinder (cm³) | s |")
-    print("|---|---|---|---|---|---|---|")
+    print(f"| samples | voxel (cm³) | alpha shape α = {ALPHA:g} mm (cm³) | voxel vs alpha | hull (cm³) | "
+          "voxel edge (mm) | bounding cylinder (cm³) | s |")
+    print("|---|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['samples']:,} | {r['hull_cm3']:.1f} | {r['voxel_cm3']:.1f} | {r['voxel_edge_mm']:.2f} | "
-              f"{100 * r['relative_difference']:.1f} % | {r['bounding_cylinder_cm3']:.1f} | {r['seconds']:.2f} |")
+        alpha = f"{r['alpha_cm3']:.1f}" if r["alpha_cm3"] is not None else "—"
+        diff = f"{100 * (r['voxel_cm3'] - r['alpha_cm3']) / r['alpha_cm3']:+.1f} %" if r["alpha_cm3"] else "—"
+        print(f"| {r['samples']:,} | {r['voxel_cm3']:.1f} | {alpha} | {diff} | {r['hull_cm3']:.1f} | "
+              f"{r['voxel_edge_mm']:.2f} | {r['bounding_cylinder_cm3']:.1f} | {r['seconds']:.2f} |")
     print("q_p active:", ", ".join(f"[0, {r['q_p_max']:.0f}] mm → {r['hull_cm3']:.0f} cm³" for r in qp))
     print(f"extent: {rows[-1]['extent_mm']}; bounding box {rows[-1]['bounding_box_cm3']:.0f} cm³")
     print(f"dexterity map 31×31 (64 IK starts per cell) in {t_dex:.1f} s, reachable cells "

@@ -71,9 +71,10 @@ def spine_strain(tube: Tube, theta: float, flexure_length: float) -> float:
     The slit optimiser (:mod:`catr_fab.optimise`, physical formulation) bounds exactly this
     quantity at the slit-limited angle ``θ_U`` by the tube material's ``strain_limit``.  Because
     ``ε`` is linear in ``θ`` the bound reads ``θ_U ≤ ε_lim L / c(β)``: for annealed SS304
-    (0.11 %) and the paper's 0.1 mm walls (``c ≥`` about half the wall) that is ≈ 38°, while
-    Table I's slit bounds force ``θ_U`` ≳ 57°, so no annealed-SS304 design exists inside Table I;
-    the paper's own Table III design strains its spines ≈ 0.6–0.7 % at ``θ_U``.
+    (0.11 %) and the paper's 0.1 mm walls (``c ≥`` about half the wall) that is ≤ 38°, while
+    Table I's slit bounds and the neck rules keep ``θ_U`` ≥ 78° (proximal) / 124° (distal), so no
+    annealed-SS304 design exists inside Table I (the least reachable strain is ≈ 0.30 % / 0.37 %);
+    the paper's own Table III design strains its spines 0.68 % / 1.05 % at ``θ_U``.
     """
     s = tube.slits
     c = float(spine_fibre_distance(tube.R_o, tube.R_i, s.beta))
@@ -112,9 +113,10 @@ def _tube_checks(seg: Segment, which: str, tube: Tube, min_feature: float) -> li
     lvl = "error" if neck <= 0 else _level(neck < min_feature)
     out.append(Check(
         "tenon-neck", lvl, subject=subject,
-        message=(f"{subject}: tenon neck l_s - 2 d_h/tan θ_s = {neck:.4f} mm "
+        message=(f"{subject}: tenon neck l_s - 2 d_h/tan θ_s = {neck:.4f} mm on the slit centreline "
                  + ("≤ 0: the tenon has no neck, the dovetail cannot be cut" if neck <= 0 else
-                    f"(minimum feature {min_feature:g} mm)")),
+                    f"(minimum feature {min_feature:g} mm); the material left after the cut is d_s narrower, "
+                    f"{neck - s.d_s:.4f} mm (fabrication check fab-neck)")),
         value=neck, limit=min_feature, unit="mm"))
 
     # Thinnest material between neighbouring slits: the undercut overhangs, so it is

@@ -133,14 +133,20 @@ def _cmd_ik(args) -> int:
     cols = read_columns(args.targets, ("x", "y", "z"), ("nx", "ny", "nz"))
     P = np.column_stack([cols[c] for c in ("x", "y", "z")])
     N = np.column_stack([cols[c] for c in ("nx", "ny", "nz")]) if "nx" in cols else None
+    import time
+
+    t0 = time.perf_counter()
     if args.method == "ga":
         from .ik import solve_ga
 
+        setup = 0.0
         res = solve_ga(model, P, N, path=args.path)
     else:
-        from .ik import solve_fast
+        from .ik import FastIK
 
-        res = solve_fast(model, P, N, path=args.path)
+        solver = FastIK(model)  # the cold-start table: built once, not part of any target's time
+        setup = time.perf_counter() - t0
+        res = solver.solve(P, N, path=args.path)
     rows = res.rows()
     unreachable = [k for k, r in enumerate(rows) if not r["reachable"]]
     if unreachable and res.method == "fast":
@@ -148,7 +154,8 @@ def _cmd_ik(args) -> int:
               f"{' …' if len(unreachable) > 10 else ''}); the closest pose found is returned", file=sys.stderr)
     if args.json:
         _emit_json({"design": robot.name, "method": res.method, "path": bool(args.path),
-                    "units": "mm, rad; direction_error in rad", "solutions": rows})
+                    "units": "mm, rad; direction_error in rad", "setup_seconds": setup,
+                    "solutions": rows})
     else:
         head = list(model.columns) + ["position_error", "direction_error", "seconds", "reachable"]
         sys.stdout.write(",".join(head) + "\n")
@@ -409,6 +416,8 @@ def _parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("build", help="run every stage into outputs/<name>/ with manifest.json")
     design_arg(sp)
     sp.add_argument("-o", "--output", metavar="DIR", help="output folder (default outputs/<name>/)")
+    sp.add_argument("--chord", type=float, default=None, metavar="MM",
+                    help="mesh resolution: maximum chord error of the facets, mm (default 1.5e-5)")
     sp.add_argument("--quiet", action="store_true", help="no progress display")
     sp.add_argument("--json", action="store_true", help="print a JSON summary")
     sp.set_defaults(func=_cmd_build)

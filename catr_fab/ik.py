@@ -51,7 +51,7 @@ import numpy as np
 
 from . import tolerances
 from .errors import InputError
-from .jacobian import _Scalar, _Vector, _consts, _kernel
+from .jacobian import _Vector, _consts, _kernel, _kernel_scalar
 from .kinematics import RobotModel, forward
 
 __all__ = [
@@ -67,6 +67,11 @@ __all__ = [
 DIRECTION_WEIGHT = 10.0
 
 TWO_PI = 2.0 * math.pi
+
+#: A cold target none of whose ``candidates`` nearest table entries converges is retried from
+#: the next ``(_FALLBACK - 1) × candidates``: rare (≈ 1 in 1,000 random targets, near a stroke
+#: limit where the table is thin), so it costs time only there and on unreachable targets.
+_FALLBACK = 4
 
 
 @dataclass
@@ -176,7 +181,7 @@ class FastIK:
     model : RobotModel
     direction_weight : float, mm — ``ℓ`` of the residual.
     table_size : int — FK samples of the cold-start table.
-    candidates : int — nearest table entries tried per cold target.
+    candidates : int — nearest table entries tried per cold target (then up to 4× as many).
     max_iter : int — LM iterations per start.
     seed : int — the table is reproducible.
     """
@@ -272,7 +277,11 @@ class FastIK:
             if x[3 * j] < 0.0:
                 alpha_prev = self._alpha(x, j - 1)
                 psi = math.pi if x[3 * j + 1] < 0 else 0.0
-                x[3 * j + 2] = alpha_prev - psi
+                i = 3 * j + 2
+                th = self.lo[i] + (alpha_prev - psi - self.lo[i]) % TWO_PI
+                # a limited rotation range may not hold it; any value is the same pose while
+                # retracted, so clip (only the q_j → 0 continuity is lost)
+                x[i] = th if self.periodic[i] else min(max(th, self.lo[i]), self.hi[i])
         for i in np.flatnonzero(self.periodic):
             x[i] = self.lo[i] + (x[i] - self.lo[i]) % TWO_PI
         return x
@@ -288,8 +297,8 @@ class FastIK:
         """One LM run from ``x0`` (list) on its branch. Returns ``(x, pe, de, cost, iters)``."""
         w = self.w
         consts = self.consts
-        lo, hi = self._branch_bounds(x0)
-        per = self.periodic
+        lo, hi = (v.tolist() for v in self._branch_bounds(x0))  # floats: numpy scalars are slow here
+        per = self.periodic.tolist()
         free = [i for i in range(len(x0)) if self.free[i]]
         x = [min(max(v, lo[i]), hi[i]) if not per[i] else v for i, v in enumerate(x0)]
         tol_p = tolerances.IK_POSITION * 1e-3
@@ -297,7 +306,7 @@ class FastIK:
         has_n = nt is not None
 
         def evaluate(xx):
-            P, n, cols = _kernel(consts, xx, _Scalar)
+            P, n, cols = _kernel_scalar(consts, xx)
             r = [P[0] - pt[0], P[1] - pt[1], P[2] - pt[2]]
             if has_n:
                 r += [w * (n[0] - nt[0]), w * (n[1] - nt[1]), w * (n[2] - nt[2])]
@@ -307,18 +316,17 @@ class FastIK:
         cost = sum(v * v for v in r)
         lam = 1e-4
         it = 0
-        nr = len(r)
         for it in range(1, max_iter + 1):
             pe = math.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)
             de = math.sqrt(sum(v * v for v in r[3:])) / w if has_n else 0.0
             if pe <= tol_p and de <= tol_d:
                 it -= 1
                 break
-            Jc = []
-            for i in free:
-                c = cols[i]
-                Jc.append([c[0], c[1], c[2]] + ([w * c[3], w * c[4], w * c[5]] if has_n else []))
-            g = [-sum(Jc[a][t] * r[t] for t in range(nr)) for a in range(len(free))]
+            if has_n:
+                Jc = [[c[0], c[1], c[2], w * c[3], w * c[4], w * c[5]] for c in (cols[i] for i in free)]
+            else:
+                Jc = [[c[0], c[1], c[2]] for c in (cols[i] for i in free)]
+            g = [-sum([a * b for a, b in zip(col, r)]) for col in Jc]
             # Active set: a variable on a bound whose descent direction points outward is held
             # there for this step (a clipped step would stall the iteration on the bound).
             act = [a for a, i in enumerate(free)
@@ -329,7 +337,11 @@ class FastIK:
             nf = len(act)
             if nf == 0:
                 break
-            JtJ = [[sum(Jc[a][t] * Jc[b][t] for t in range(nr)) for b in range(nf)] for a in range(nf)]
+            JtJ = [[0.0] * nf for _ in range(nf)]
+            for a in range(nf):
+                ca_ = Jc[a]
+                for b in range(a + 1):
+                    JtJ[a][b] = JtJ[b][a] = sum([u * v for u, v in zip(ca_, Jc[b])])
             accepted = False
             while lam < 1e10:
                 Am = [row[:] for row in JtJ]
@@ -390,7 +402,8 @@ class FastIK:
                 if si == 0:
                     break
         if not found:
-            X = self._cold_starts(np.asarray([pt]), None if nt is None else np.asarray([nt]), self.candidates)[0]
+            X = self._cold_starts(np.asarray([pt]), None if nt is None else np.asarray([nt]),
+                                  self.candidates * _FALLBACK)[0]
             for x0 in X:
                 x, pe, de, cost, it = self._lm(list(x0), pt, nt, self.max_iter)
                 total_it += it
@@ -450,12 +463,12 @@ class FastIK:
         P, N = _check_targets(self.model, positions, directions)
         t0 = time.perf_counter()
         m = P.shape[0]
-        X = self._cold_starts(P, N, self.candidates)
+        X = self._cold_starts(P, N, self.candidates * _FALLBACK)
         A = np.zeros((m, 3 * self.k))
         best_cost = np.full(m, np.inf)
         done = np.zeros(m, bool)
         its = np.zeros(m, int)
-        for c in range(self.candidates):
+        for c in range(self.candidates * _FALLBACK):
             todo = np.flatnonzero(~done)
             if todo.size == 0:
                 break

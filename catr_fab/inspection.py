@@ -52,12 +52,7 @@ __all__ = [
     "slice_moments",
     "inspect_mesh",
     "inspect_tube",
-    "QUANTITIES",
 ]
-
-#: The compared quantities, in the order of the SPEC §8 ``inspect`` keys.
-QUANTITIES = ("volume", "spine.area", "spine.neutral_offset", "spine.I_lateral", "spine.I_bend", "annulus.I")
-
 
 @dataclass(frozen=True)
 class TubeReference:
@@ -83,8 +78,9 @@ class TubeReference:
         a = self.R_o**2 - self.R_i**2
         volume = float(annulus_area(self.R_o, self.R_i)) * self.length - self.N * self.region_area / self.R_o * a / 2.0
         return {
-            "volume": volume,
+            "watertight": True,
             "genus": 1 + self.N,
+            "volume": volume,
             "sections": {
                 "spine": {"area": s.area, "neutral_offset": s.neutral_offset, "I_lateral": s.I_lateral,
                           "I_bend": s.I_bend},
@@ -310,7 +306,11 @@ def inspect_mesh(vertices: np.ndarray, faces: np.ndarray, reference: TubeReferen
         score = max(abs(e) for e in err.values())
         if worst is None or score > worst[0]:
             worst = (score, k, mom, err)
-    rel = {"volume": _rel(volume, analytic["volume"]), "sections": {"spine": None, "annulus": None}}
+    # Same keys as the measurement (SPEC §8); a boolean has no relative error (None), the genus's
+    # is (g - (1 + N)) / (1 + N), exactly 0 for a right mesh.
+    rel = {"watertight": None,
+           "genus": None if topo["genus"] is None else (topo["genus"] - analytic["genus"]) / analytic["genus"],
+           "volume": _rel(volume, analytic["volume"]), "sections": {"spine": None, "annulus": None}}
     if worst is not None:
         out["sections"]["spine"] = worst[2]
         rel["sections"]["spine"] = worst[3]

@@ -22,8 +22,11 @@ the frame at its start, ``∂P/∂x = R_{<j} (∂p_j/∂x + ∂R_j/∂x P_{>j})`
 and ``∂R/∂θ_M v = e_z × (R v) - R (e_z × v)``.
 
 The kernel is written once on scalars-or-arrays (explicit components, no ``if`` on values in the
-array path) so the same formulas run vectorised (numpy) or as plain Python floats, which is
-~10× faster for the one-row solves of an IK path.
+array path) so the same formulas run vectorised (numpy, :func:`pose_jacobian`) or on Python
+floats; :func:`_kernel_scalar` is the same computation written out flat for one row (≈ 14 µs
+for two segments against ≈ 470 µs for a one-row numpy call), which is what the one-target
+solves of an IK path use.  Tests hold all three equal and the Jacobian equal to central
+differences of :func:`~catr_fab.kinematics.forward`.
 """
 
 from __future__ import annotations
@@ -162,7 +165,6 @@ def _kernel(consts, x, ops, jac=True):
     Rstart = [I]
     for sg in segs[:-1]:
         Rstart.append(_matmul(Rstart[-1], sg["R"]))
-    Rtot = _matmul(Rstart[-1], segs[-1]["R"])
     # backward: tip position / direction in the frame at the end of each segment
     Pend = [None] * k
     nend = [None] * k
@@ -225,6 +227,92 @@ def _kernel(consts, x, ops, jac=True):
             cols[0][2] = add(cols[0][2], carry)
     flat = [c for seg_cols in cols for c in seg_cols]
     return P, n, flat
+
+
+def _kernel_scalar(consts, x):
+    """:func:`_kernel` for one row of Python floats, written out flat (about 2× faster).
+
+    Same formulas and the same return layout (``P, n, cols``); the tests hold the two equal.
+    """
+    sin, cos = math.sin, math.cos
+    k = len(consts)
+    segs = []
+    phi_prev = sig_prev = 0.0
+    for j in range(k):
+        c, L, w_push, w_pull = consts[j]
+        q, D, thM = x[3 * j], x[3 * j + 1], x[3 * j + 2]
+        if D >= 0:
+            absD, sg, w = D, 1.0, w_push
+        else:
+            absD, sg, w = -D, -1.0, w_pull
+        L_b = L - w * absD
+        retr = j > 0 and q < 0
+        if retr:
+            phi, s, ds, sig = phi_prev, sig_prev * absD / c, sig_prev * sg / c, sig_prev
+        else:
+            phi, s, ds, sig = thM, D / c, 1.0 / c, sg
+        ca, sa, ct, st = cos(phi), sin(phi), cos(s), sin(s)
+        hs = sin(0.5 * s)
+        v = 2.0 * hs * hs
+        f, fp, g, gp = _Scalar.fg(s)
+        R = (ct + sa * sa * v, -ca * sa * v, ca * st,
+             -ca * sa * v, ct + ca * ca * v, sa * st,
+             -ca * st, -sa * st, ct)
+        segs.append((R, (L_b * f * ca, L_b * f * sa, L_b * g + q), ca, sa, f, fp, g, gp, L_b,
+                     -w * sg, ds, retr))
+        phi_prev, sig_prev = phi, sig
+    Rstart = [(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)]
+    for sgm in segs[:-1]:
+        Rstart.append(_matmul(Rstart[-1], sgm[0]))
+    Pend = [None] * k
+    nend = [None] * k
+    px = py = pz = 0.0
+    nx, ny, nz = 0.0, 0.0, 1.0
+    for j in range(k - 1, -1, -1):
+        Pend[j] = (px, py, pz)
+        nend[j] = (nx, ny, nz)
+        R, p = segs[j][0], segs[j][1]
+        px, py, pz = (p[0] + R[0] * px + R[1] * py + R[2] * pz,
+                      p[1] + R[3] * px + R[4] * py + R[5] * pz,
+                      p[2] + R[6] * px + R[7] * py + R[8] * pz)
+        nx, ny, nz = (R[0] * nx + R[1] * ny + R[2] * nz,
+                      R[3] * nx + R[4] * ny + R[5] * nz,
+                      R[6] * nx + R[7] * ny + R[8] * nz)
+    cols = [[0.0] * 6 for _ in range(3 * k)]
+    for j in range(k):
+        R, _p, ca, sa, f, fp, g, gp, Lb, dLb, ds, retr = segs[j]
+        wx, wy, wz = Pend[j]
+        mx, my, mz = nend[j]
+        ux, uy, uz = R[0] * wx + R[1] * wy + R[2] * wz, R[3] * wx + R[4] * wy + R[5] * wz, R[6] * wx + R[7] * wy + R[8] * wz
+        vx, vy, vz = R[0] * mx + R[1] * my + R[2] * mz, R[3] * mx + R[4] * my + R[5] * mz, R[6] * mx + R[7] * my + R[8] * mz
+        # a = (-sa, ca, 0): a × u, a × v
+        dPs = (Lb * fp * ca + ca * uz, Lb * fp * sa + sa * uz, Lb * gp - sa * uy - ca * ux)
+        dns = (ca * vz, sa * vz, -sa * vy - ca * vx)
+        # e_z × u - R (e_z × w), same for n
+        Rzw = (-R[0] * wy + R[1] * wx, -R[3] * wy + R[4] * wx, -R[6] * wy + R[7] * wx)
+        Rzn = (-R[0] * my + R[1] * mx, -R[3] * my + R[4] * mx, -R[6] * my + R[7] * mx)
+        dPphi = (-Lb * f * sa - uy - Rzw[0], Lb * f * ca + ux - Rzw[1], -Rzw[2])
+        dnphi = (-vy - Rzn[0], vx - Rzn[1], -Rzn[2])
+        dPD = (dPs[0] * ds + f * ca * dLb, dPs[1] * ds + f * sa * dLb, dPs[2] * ds + g * dLb)
+        dnD = (dns[0] * ds, dns[1] * ds, dns[2] * ds)
+        Rs = Rstart[j]
+        colD = _matvec(Rs, dPD) + _matvec(Rs, dnD)
+        colq = (Rs[2], Rs[5], Rs[8], 0.0, 0.0, 0.0)
+        colphi = _matvec(Rs, dPphi) + _matvec(Rs, dnphi)
+        cq, cD = cols[3 * j], cols[3 * j + 1]
+        for i in range(6):
+            cq[i] += colq[i]
+            cD[i] += colD[i]
+        # θ_M source: own, or (retracted) the nearest extended segment before it
+        src = j
+        while src > 0 and segs[src][11]:
+            src -= 1
+        ct_ = cols[3 * src + 2]
+        for i in range(6):
+            ct_[i] += colphi[i]
+    P = (px, py, pz)
+    n = (nx, ny, nz)
+    return P, n, cols
 
 
 def _consts(model: RobotModel):

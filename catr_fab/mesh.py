@@ -78,7 +78,8 @@ class TubeMesh:
     pitch : mm.  N : number of slits.  region_v : (v_min, v_max), mm — the axial extent of slit
     0's region relative to the pattern start (slit ``k``'s band is shifted by ``k`` pitches).
     chord : mm — the resolution it was built with.  segments_per_turn : number of columns.
-    spine_angle : rad — polar angle of the spine centre.  genus : as measured by manifold3d.
+    spine_angle : rad — polar angle of the spine centre.  genus : as measured when validated
+    (Euler characteristic; manifold3d's with ``validate="manifold"``), -1 when not validated.
     """
 
     vertices: np.ndarray
@@ -341,7 +342,10 @@ def build_tube_mesh(R_o: float, R_i: float, length: float, pattern_start: float,
         raise GeometryError(
             f"pattern z = {pattern_start:.6g}..{end:.6g} mm does not fit the tube length {length:.6g} mm "
             f"(N pitch = {N * pitch:.6g} mm)")
-    end = min(end, length)
+    # A tip land thinner than the vertex snap is round-off of N·pitch = L: the pattern ends at
+    # the tube end (no sliver strip of zero-height triangles).
+    if length - end < tolerances.MESH_SNAP:
+        end = length
     C = TWO_PI * R_o
     dphi = angular_step(R_o, chord)
     du = dphi * R_o
@@ -365,8 +369,7 @@ def build_tube_mesh(R_o: float, R_i: float, length: float, pattern_start: float,
     cell_row0 = len(rows_z)
     if N > 0:
         rows_z.extend(pattern_start + np.arange(N + 1) * pitch)
-        if N * pitch + pattern_start != end:   # clamp the last row onto the tube end
-            rows_z[-1] = min(rows_z[-1], end)
+        rows_z[-1] = end                       # the pattern's end, snapped to the tube end above
     if end < length or N == 0:
         rows_z.append(length)
     rows_z = np.asarray(rows_z, dtype=float)
@@ -513,7 +516,7 @@ def tube_region(tube, length: float, chord: float = DEFAULT_CHORD):
     """Slit 0's removed region of a design tube (SPEC §4), arcs flattened to ``chord`` mm."""
     from . import pattern
 
-    return pattern.slit_region(tube, length, 0, chord=min(chord, 1e-3))
+    return pattern.slit_region(tube, length, 0, chord=chord)
 
 
 def tube_mesh(segment, which: str, *, chord: float = DEFAULT_CHORD, validate: bool = True) -> TubeMesh:

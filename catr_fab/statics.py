@@ -28,14 +28,16 @@ Sign conventions (the ones this module uses everywhere)
   solution under ``F_A`` alone (``w'' = F_A (d_o - d_i)/EI ≠ 0``) and over-determines the ODE;
   it is not imposed.  The conditions are ``w(0) = w'(0) = 0`` and the tip moment.
 
-Two ways to solve
------------------
+Ways to solve
+-------------
 * :func:`linear_deflection`: the printed small-deflection form, integrated in closed form.
 * :func:`solve_deflection`: the same moment balance for large deflection (the planar elastica:
   loads keep their direction and the lever arms come from the deformed shape), solved with
   ``scipy.integrate.solve_bvp``.  ``F_A`` is either given (force-held actuation) or an unknown
   fixed by the tip angle ``φ(L_b) = θ = |D_p| / (d_o - d_i)`` (displacement-held actuation:
   the motor holds ``D_p`` and inextensible spines then fix the total bend, Eq. 3).
+* :func:`shoot_tips`: the same boundary-value problem by RK4 shooting on ``M(0)``, numpy only
+  and vectorised over load cases (the build's fast path; tested equal to ``solve_bvp``).
 
 Table IV (load-bearing test)
 ----------------------------

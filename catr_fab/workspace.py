@@ -4,17 +4,24 @@ Paper Section IV-B.  Tip positions are FK of actuation rows drawn uniformly (see
 design's ranges; with the paper design ``q_p`` is inactive (range ``[0, 0]``), as in the paper,
 and :func:`sample_tips` can widen it (``q_p_range``) to study an active proximal translation.
 
-Volume, two methods
--------------------
-* **Convex hull** of the samples (``scipy.spatial.ConvexHull``): converges from below to the
-  hull of the workspace, an upper bound of its volume (exact if the workspace is convex).
+Volume, two methods (and an upper bound)
+----------------------------------------
 * **Voxel occupancy**: cubes of edge ``h`` holding at least one sample, after one binary
-  closing and hole filling (``scipy.ndimage``) so that voxels missed by the sampling inside the
-  workspace are counted.  ``h`` follows from a stated number of samples per voxel ``spv``:
-  ``h = (V_hull · spv / n)^(1/3)`` (default ``spv = 50``); voxels on the boundary count half
-  (a smooth surface cuts them about in half).  Uniform sampling in *actuation*
-  space is far from uniform in task space (dense near the axis, sparse at the rim), which is
-  why the raw count without closing under-reports badly.
+  closing (6-neighbour cross) that patches one-voxel gaps the sampling left; boundary voxels
+  count half (a smooth surface cuts them about in half).  ``h`` follows from a stated number of
+  samples per voxel ``spv``: ``h = (V_ref · spv / n)^(1/3)`` (default ``spv = 50``, ``V_ref``
+  the hull volume).  Enclosed holes are **not** filled by default: the paper design's workspace
+  has a genuine enclosed cavity around the axis (``z`` ≈ 1–29 mm, radius up to ≈ 16 mm; the tip
+  reaches the axis below ``z ≈ 0`` by curling back), which filling would count.
+* **Alpha shape**: the Delaunay tetrahedra of the samples whose circumradius is below ``α``
+  (default 5 mm: above the sampling gaps at the rim from ~1M samples, below the cavity's radius),
+  summed.  Delaunay in 3-D costs ~40 s per million points, so it runs on up to 1M samples.
+* **Convex hull** (``scipy.spatial.ConvexHull``): an upper bound; it fills the cavity and the
+  concave rim, ≈ 7 % more than the two estimates above.
+
+Uniform sampling in *actuation* space is far from uniform in task space (dense near the axis,
+sparse at the rim), which is why the raw occupancy without closing under-reports and why all
+estimates creep up slowly with the sample count.
 
 Dexterity (paper Eq. Dex)
 -------------------------
@@ -44,6 +51,7 @@ __all__ = [
     "sample_tips",
     "hull_volume",
     "voxel_volume",
+    "alpha_volume",
     "volumes",
     "projections",
     "Dexterity",
@@ -55,9 +63,13 @@ __all__ = [
 PAPER_VOLUME_CM3 = 870.0
 
 #: Default samples per voxel of the occupancy estimate (see the module docstring): with the
-#: paper design's very uneven task-space density, fewer leave the rim under-sampled (10 spv at
-#: 2M samples reads 9 % under the hull), more blur the voxels (h ≈ 2.4 mm at 2M samples).
+#: paper design's very uneven task-space density, fewer leave rim voxels empty that one closing
+#: cannot patch (10 spv reads ≈ 4 % lower at 2M samples), more blur the voxels (h ≈ 2.4 mm at
+#: 2M samples).
 SAMPLES_PER_VOXEL = 50
+
+#: Default alpha-shape radius (mm), see the module docstring.
+ALPHA = 5.0
 
 
 def sample_inputs(model: RobotModel, n: int, seed: int = 0, q_p_range=None) -> np.ndarray:
@@ -103,12 +115,13 @@ def _shifts6(grid, op):
     return out
 
 
-def voxel_volume(points, h: float, close: bool = True, fill: bool = True,
+def voxel_volume(points, h: float, close: bool = True, fill: bool = False,
                  boundary_weight: float = 0.5) -> tuple[float, int]:
     """Occupied-voxel volume (mm³) and occupied-voxel count for cube edge ``h`` (mm).
 
     ``close``: one binary closing with the 6-neighbour cross (fills one-voxel gaps the sampling
-    left); ``fill``: then fill enclosed holes (``scipy.ndimage.binary_fill_holes``).
+    left); ``fill``: then fill enclosed holes (``scipy.ndimage.binary_fill_holes``; off by
+    default, the paper workspace has a real enclosed cavity).
     ``boundary_weight``: weight of occupied voxels with an empty face neighbour.  A smooth
     surface cuts such voxels about in half, so 0.5 removes the first-order overestimate of
     ``area · h / 2`` that counting them whole gives (1.0 = plain occupancy).
@@ -129,33 +142,55 @@ def voxel_volume(points, h: float, close: bool = True, fill: bool = True,
     return (interior + boundary_weight * (count - interior)) * h**3, count
 
 
-def volumes(points, spv: float = SAMPLES_PER_VOXEL, hull: bool = True) -> dict:
-    """Both volume estimates of ``points`` (mm³ and cm³), with the voxel edge and spv used.
+def alpha_volume(points, alpha: float = ALPHA) -> float:
+    """Alpha-shape volume (mm³): Delaunay tetrahedra of circumradius below ``alpha`` (mm)."""
+    from scipy.spatial import Delaunay
 
-    ``hull=False`` skips the convex hull and the hole filling (pure numpy, no scipy import, for
-    the build's quick estimate); the voxel edge then comes from a first occupancy pass at 4 mm
-    instead of the hull volume.
+    P = np.asarray(points, float)
+    tri = Delaunay(P)
+    total = 0.0
+    for k in range(0, tri.simplices.shape[0], 1_000_000):  # chunks bound the memory
+        T = P[tri.simplices[k:k + 1_000_000]]
+        E = T[:, 1:] - T[:, :1]  # (t, 3, 3) edge vectors from vertex 0
+        vol = np.abs(np.linalg.det(E)) / 6.0
+        rhs = 0.5 * np.einsum("tij,tij->ti", E, E)
+        ok = vol > 1e-15
+        centre = np.zeros_like(rhs)
+        centre[ok] = np.linalg.solve(E[ok], rhs[ok][..., None])[..., 0]
+        R = np.linalg.norm(centre, axis=1)
+        total += float(vol[ok & (R < alpha)].sum())
+    return total
+
+
+def volumes(points, spv: float = SAMPLES_PER_VOXEL, hull: bool = True, alpha: float | None = None) -> dict:
+    """Volume estimates of ``points`` (mm³ and cm³) with the voxel edge, spv and α used.
+
+    ``hull=False`` skips the convex hull (pure numpy, no scipy import, for the build's quick
+    estimate); the voxel edge then comes from a first occupancy pass at 4 mm.  ``alpha`` (mm)
+    adds the alpha-shape volume; ``relative_difference`` is then voxel vs alpha shape, else
+    voxel vs hull.
     """
     n = len(points)
-    if hull:
-        vh = hull_volume(points)
-    else:
-        vh = voxel_volume(points, 4.0, fill=False, boundary_weight=1.0)[0]
-    h = (vh * spv / n) ** (1.0 / 3.0)
-    vv, count = voxel_volume(points, h, fill=hull)
+    vh = hull_volume(points) if hull else None
+    v_ref = vh if hull else voxel_volume(points, 4.0, boundary_weight=1.0)[0]
+    h = (v_ref * spv / n) ** (1.0 / 3.0)
+    vv, count = voxel_volume(points, h)
+    va = alpha_volume(points, alpha) if alpha is not None else None
+    other = va if va is not None else vh
     P = np.asarray(points)
     rho = float(np.hypot(P[:, 0], P[:, 1]).max())
     height = float(P[:, 2].max() - P[:, 2].min())
     return {
         "samples": n,
-        "hull_mm3": vh if hull else None,
         "voxel_mm3": vv,
-        "hull_cm3": vh / 1e3 if hull else None,
         "voxel_cm3": vv / 1e3,
+        "alpha_cm3": va / 1e3 if va is not None else None,
+        "alpha_mm": alpha,
+        "hull_cm3": vh / 1e3 if vh is not None else None,
         "voxel_edge_mm": h,
         "samples_per_voxel": spv,
         "voxels": count,
-        "relative_difference": abs(vv - vh) / vh if hull else None,
+        "relative_difference": abs(vv - other) / other if other is not None else None,
         "bounding_cylinder_cm3": math.pi * rho**2 * height / 1e3,
         "bounding_box_cm3": float(np.prod(P.max(axis=0) - P.min(axis=0))) / 1e3,
         "extent_mm": {"radius": rho, "z_min": float(P[:, 2].min()), "z_max": float(P[:, 2].max())},

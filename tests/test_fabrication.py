@@ -211,6 +211,24 @@ def _single_segment_robot(paper_robot, Ro, wall, beta, d_s, d_h, theta_s, n, N, 
     return Robot(name="prop", segments=(seg,))
 
 
+def _cuttable_margin(tube):
+    """Smallest slack (mm) of the closed-form conditions for a dovetail slit to be cuttable.
+
+    SPEC §4 geometry: the round corner at the first flank's top clears the spine
+    (``end - a - r``, with the end half-plateau ``l_s/2 - residual/2``), the material neck
+    survives the slit (``l_s - 2a - d_s``), neighbours do not overlap (web
+    ``pitch - d_h - d_s``), and the sharp inner corners' trims ``r cot(θ_s/2)`` fit on the
+    plateaus, the flanks and the end plateaus.
+    """
+    s = tube.slits
+    a, r = s.flank_run, s.d_s / 2
+    residual = s.n * s.period - (2 * math.pi - s.beta) * tube.R_o
+    end = s.l_s / 2 - residual / 2
+    trim = r / math.tan(s.theta_s / 2)
+    return min(end - a - r, s.neck - s.d_s, s.pitch - s.d_h - s.d_s, s.l_s - 2 * trim,
+               s.d_h / math.sin(s.theta_s) - trim, end - r - trim)
+
+
 designs = st.fixed_dictionaries({
     "Ro": st.floats(0.6, 1.2),
     "wall": st.floats(0.05, 0.15),
@@ -237,10 +255,9 @@ def test_property_valid_designs_give_valid_disjoint_slits_inside(paper_robot, p)
     seg = robot.segments[0]
     tube = seg.outer
     s = tube.slits
-    a = s.flank_run
-    # the paper's physical rules for a cuttable pattern: a neck that survives the slit and a web
-    clear = s.l_s / 2 - a - s.d_s / 2 > 1e-4 and s.neck - s.d_s > 1e-4 and s.pitch - s.d_h - s.d_s > 1e-4
-    if not clear:
+    margin = _cuttable_margin(tube)
+    assume(abs(margin) > 1e-6)  # within 1 nm of a limit either answer is right
+    if margin < 0:
         with pytest.raises(PatternError):
             from catr_fab.cutlist import plan_cut
 

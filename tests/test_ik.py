@@ -65,6 +65,52 @@ def test_jacobian_matches_central_differences(model):
         np.testing.assert_allclose(pj.J[:, 3:, i], (fp.directions - fm.directions) / (2 * h), atol=1e-7)
 
 
+def test_jacobian_three_segments_retracted_chain(model):
+    """Central differences on a 3-segment chain with both later segments retracted: the
+    θ_M^1 column carries all three planes, the others are zero."""
+    import dataclasses
+
+    s0, s1 = model.segments
+    three = RobotModel((s0, s1, dataclasses.replace(s1, name="third")))
+    A = _random_inputs(three, 30, 8)
+    A[:, 3] = -np.abs(A[:, 3]) - 1.0
+    A[:, 6] = -np.abs(A[:, 6]) - 1.0
+    for i in (1, 4, 7):
+        A[:, i] = np.where(np.abs(A[:, i]) < 1e-3, 0.5, A[:, i])
+    pj = pose_jacobian(three, A)
+    h = 1e-6
+    for i in range(9):
+        Ap, Am = A.copy(), A.copy()
+        Ap[:, i] += h
+        Am[:, i] -= h
+        fp, fm = forward(three, Ap), forward(three, Am)
+        np.testing.assert_allclose(pj.J[:, :3, i], (fp.positions - fm.positions) / (2 * h), atol=1e-6)
+        np.testing.assert_allclose(pj.J[:, 3:, i], (fp.directions - fm.directions) / (2 * h), atol=1e-7)
+    np.testing.assert_allclose(pj.J[:, :, [5, 8]], 0.0, atol=0.0)
+
+
+def test_scalar_kernel_equals_vector_kernel(model):
+    """The flat one-row kernel used by the LM is the vectorised one, also on a 3-segment chain
+    with two retracted segments in a row (α_3 = α_2 = α_1)."""
+    import dataclasses
+
+    from catr_fab.jacobian import _consts, _kernel_scalar
+
+    s0, s1 = model.segments
+    three = RobotModel((s0, s1, dataclasses.replace(s1, name="third")))
+    for m, seed in ((model, 4), (three, 5)):
+        A = _random_inputs(m, 60, seed)
+        A[:10, 1] = 0.0  # straight proximal
+        A[10:20, 3::3] = -5.0  # every later segment retracted
+        pj = pose_jacobian(m, A)
+        c = _consts(m)
+        for r in range(A.shape[0]):
+            P, n, cols = _kernel_scalar(c, [float(v) for v in A[r]])
+            np.testing.assert_allclose(P, pj.positions[r], atol=1e-12)
+            np.testing.assert_allclose(n, pj.directions[r], atol=1e-14)
+            np.testing.assert_allclose(np.array(cols).T, pj.J[r], atol=1e-11)
+
+
 def test_jacobian_straight_is_finite(model):
     """Straight segments (s = 0) use the series: finite, and the D_p column bends toward +x."""
     pj = pose_jacobian(model, np.array([0.0, 0.0, 0.0, 5.0, 0.0, 0.0]))
@@ -215,3 +261,22 @@ def test_result_rows_have_spec_keys(model, solver):
     assert set(rows[0]) >= {"q_p", "Dp_p", "thetaM_p", "q_d", "Dp_d", "thetaM_d",
                             "position_error", "direction_error", "seconds"}
     assert tolerances.IK_POSITION <= BAR_POS
+
+
+def test_limited_rotation_and_active_translation_stay_in_bounds(model):
+    """Non-full-turn θ_M ranges are bounds (no wrap, no rotation symmetry) and q_p can be free."""
+    import dataclasses
+
+    s0, s1 = model.segments
+    m2 = RobotModel((dataclasses.replace(s0, translation=(0.0, 20.0), rotation=(0.0, 3.0)),
+                     dataclasses.replace(s1, rotation=(1.0, 4.0))))
+    solver = FastIK(m2, table_size=8000)
+    assert not solver.symmetric and solver.free.all()
+    A = _random_inputs(m2, 40, 21)
+    po = forward(m2, A)
+    lo, hi = m2.bounds()
+    for res in (solver.solve(po.positions, po.directions), solver.solve_batch(po.positions, po.directions)):
+        assert res.reachable.mean() >= 0.95
+        assert np.all(res.A >= lo - 1e-12) and np.all(res.A <= hi + 1e-12)
+        got = forward(m2, res.A)
+        assert np.all(np.linalg.norm(got.positions - po.positions, axis=1)[res.reachable] <= BAR_POS)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 
@@ -183,7 +182,7 @@ def test_assembly_glb_has_one_named_node_per_tube(paper_robot):
 # ------------------------------------------------------------------ a foreign mesh
 
 
-def test_inspect_a_trimesh_annulus_written_by_trimesh(tmp_path):
+def test_inspect_a_trimesh_annulus_written_by_trimesh(tmp_path, capsys):
     import trimesh
 
     n, ro, ri, h = 64, 0.4, 0.3, 5.0
@@ -199,6 +198,13 @@ def test_inspect_a_trimesh_annulus_written_by_trimesh(tmp_path):
     I = lambda R: n * R**4 * math.sin(al) * (2 + math.cos(al)) / 24
     np.testing.assert_allclose(res["sections"]["annulus"]["I"], I(ro) - I(ri), rtol=1e-5)
     assert res["sections"]["spine"] is None and res["analytic"] is None
+    # and through the command line, as an outside pipeline would call it
+    from catr_fab.cli import main
+
+    capsys.readouterr()
+    assert main(["inspect", str(path), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["watertight"] is True and data["genus"] == 1
 
 
 def test_topology_of_an_open_mesh():
@@ -232,3 +238,43 @@ def test_cli_mesh_and_inspect(tmp_path, capsys):
     assert data["genus"] == 75
     assert main(["inspect", str(tmp_path / "missing.stl"), "--json"]) == 2
     assert main(["inspect", str(out / "distal-inner.stl"), "--tube", "nope-outer", "--json"]) == 2
+
+
+def test_stl_records_match_trimesh_export(paper_robot):
+    """Our numpy STL has trimesh's layout and corners; normals are those of the stored corners."""
+    import trimesh
+    from trimesh.exchange.stl import export_stl
+
+    m = tube_mesh(paper_robot.segments[1], "inner", chord=4e-4)
+    ours = mesh_bytes("stl", m.vertices, m.faces)
+    ref = export_stl(trimesh.Trimesh(m.vertices, m.faces, process=False))
+    rec = np.dtype([("normal", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")])
+    a = np.frombuffer(ours, dtype=rec, offset=84)
+    b = np.frombuffer(ref, dtype=rec, offset=84)
+    assert ours[80:84] == ref[80:84] and len(ours) == len(ref)
+    assert np.array_equal(a["v"], b["v"])
+    c = a["v"].astype(np.float64)
+    n = np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    np.testing.assert_allclose(a["normal"], n, rtol=0, atol=1e-6)            # float32 round-off
+    assert ours[:80].startswith(b"catr_fab binary STL, units mm")
+
+
+@pytest.mark.skipif(__import__("shutil").which("admesh") is None, reason="admesh (Debian package) not installed")
+def test_admesh_an_independent_stl_checker_agrees(paper_robot, tmp_path):
+    import subprocess
+
+    seg = paper_robot.segments[1]
+    m = tube_mesh(seg, "inner", chord=4e-4)
+    path = tmp_path / "distal-inner.stl"
+    path.write_bytes(mesh_bytes("stl", m.vertices, m.faces))
+    out = subprocess.run(["admesh", str(path)], capture_output=True, text=True, check=True).stdout
+    stat = {k.strip(): v.split()[0] for k, v in (line.split(":", 1) for line in out.splitlines()
+                                                 if ":" in line and not line.startswith(("Opening", "Input", "Header")))}
+    assert stat["Number of parts"] == "1"
+    for key in ("Degenerate facets", "Edges fixed", "Facets removed", "Facets added", "Facets reversed",
+                "Backwards edges", "Normals fixed", "Total disconnected facets"):
+        assert stat[key] == "0", (key, stat[key])
+    vol = float(out.split("Volume   :")[1].split()[0])
+    # admesh sums the divergence theorem in float32 over 300k facets: ≈ 1e-5 relative off
+    np.testing.assert_allclose(vol, inspect_mesh(m.vertices, m.faces)["volume"], rtol=1e-4)

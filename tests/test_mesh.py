@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from shapely.geometry import LineString, Polygon, box
+from shapely.geometry import LineString, box
 
 from catr_fab.errors import GeometryError
 from catr_fab.inspection import inspect_mesh, topology, tube_reference
@@ -74,6 +74,16 @@ def test_slit_tube_is_closed_with_genus_one_plus_n(region, N):
     slit = region.area / R_O * (R_O**2 - R_I**2) / 2
     expected = _faceted_annulus_area(m.segments_per_turn) * m.length - N * slit
     np.testing.assert_allclose(res["volume"], expected, rtol=0, atol=N * slit * dphi**2)
+
+
+def test_pattern_ending_a_rounding_error_short_of_the_tube_end():
+    """N·pitch = L up to round-off and no tip land: no zero-height strip at the end."""
+    N = 7
+    length = 1.0 + N * PITCH * (1 + 1e-15) + 1e-12
+    m = build_tube_mesh(R_O, R_I, length, 1.0, _rect_slit(), PITCH, N, chord=4e-4)
+    assert topology(m.vertices, m.faces)["genus"] == 1 + N
+    e = np.linalg.norm(m.vertices[m.faces[:, [1, 2, 0]]] - m.vertices[m.faces], axis=2)
+    assert e.min() > 1e-5
 
 
 def test_mesh_is_deterministic_and_slits_are_congruent():
@@ -161,3 +171,21 @@ def test_assembly_places_patterns_end_to_end(paper_robot):
     assert place["proximal-outer"] == -prox.outer.base_length
     assert place["proximal-inner"] == -prox.inner.base_length
     assert place["distal-outer"] == prox.length + prox.outer.tip_length - dist.outer.base_length
+
+
+from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(beta=st.floats(0.3, 1.5), n=st.sampled_from([1, 3, 5]), h=st.floats(0.05, 0.3),
+       w=st.floats(0.02, 0.06), N=st.integers(1, 6), chord=st.sampled_from([1e-4, 4e-4, 1e-3]),
+       base=st.sampled_from([0.0, 1.5]), tip=st.sampled_from([0.0, 0.7]))
+def test_property_every_dovetail_tube_is_closed_with_genus_one_plus_n(beta, n, h, w, N, chord, base, tip):
+    """STYLE: every mesh is watertight with the expected genus (random slits, resolutions, lands)."""
+    region = _dovetail(beta=beta, n=n, h=min(h, PITCH - w - 0.05), w=w)
+    length = base + N * PITCH + tip
+    m = build_tube_mesh(R_O, R_I, length, base, region, PITCH, N, chord=chord)
+    topo = topology(m.vertices, m.faces)
+    assert topo["closed"] and topo["oriented"] and topo["components"] == 1 and topo["genus"] == 1 + N
+    np.testing.assert_allclose(m.vertices[:, 2].min(), 0.0, atol=0)
+    np.testing.assert_allclose(m.vertices[:, 2].max(), length, atol=0)

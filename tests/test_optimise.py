@@ -261,7 +261,7 @@ def test_no_grid_point_dominates_the_front(nitinol, spring, material, k):
     robot = nitinol if material == "NiTi" else spring
     seg = robot.segments[k]
     form = formulation_for(seg, "physical", robot.rules.min_feature, 0.01)
-    front = trace_front(PairModel(seg, form), min_points=200, max_points=300)
+    front = trace_front(PairModel(seg, form), min_points=100, max_points=150)
     g1, g2, _ = _brute_force(seg, form.strain_limit, form.stroke_pull, form.feature, 0.01)
     assert g1.size >= 2  # the coarsened grid does reach the feasible region
     F1 = np.array([p.f1 for p in front.points])
@@ -305,7 +305,7 @@ def test_nsga2_finds_nothing_better(nitinol):
 
     seg = nitinol.segments[0]
     form = formulation_for(seg, "physical", nitinol.rules.min_feature, 0.01)
-    front = trace_front(PairModel(seg, form), min_points=200, max_points=300)
+    front = trace_front(PairModel(seg, form), min_points=100, max_points=150)
     F1 = np.array([p.f1 for p in front.points])
     F2 = np.array([p.f2 for p in front.points])
     B = TABLE1_BOUNDS

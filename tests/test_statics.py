@@ -105,3 +105,33 @@ def test_load_deviation_grows_with_load(st):
 def test_table_iv_constants():
     assert TABLE_IV[0.5][20] == 6.65 and TABLE_IV[1.5][40] == 11.99
     assert G_N_PER_GRAM * 1000 == pytest.approx(9.80665)
+
+
+def test_shooting_equals_solve_bvp(st):
+    """Two independent solvers of the same BVP: RK4 shooting (numpy) and scipy's solve_bvp."""
+    from catr_fab.statics import shoot_tips
+
+    L_b = st.backbone_length(1.0)
+    theta = st.bend_angle(1.0)
+    load = (-0.02, 0.01)
+    a = solve_deflection(st, L_b, theta=theta, load=load)
+    tips, FA = shoot_tips(st, L_b, theta=theta, load=load)
+    np.testing.assert_allclose(tips.reshape(2), a.tip, atol=1e-5)
+    assert float(FA) == pytest.approx(a.F_A, rel=1e-5)
+    b = solve_deflection(st, L_b, F_A=0.03, load=load)
+    tips, _ = shoot_tips(st, L_b, F_A=0.03, load=load)
+    # a 50° bend under load: solve_bvp's tol 1e-6 (relative residual) leaves ~1e-5 mm at the tip
+    np.testing.assert_allclose(tips.reshape(2), b.tip, atol=5e-5)
+
+
+def test_table_iv_calibration_constant_is_the_fit(seg):
+    """TABLE_IV_EI_FIT is what fit_stiffness computes from Table IV (to its 0.1 % xatol)."""
+    from catr_fab.statics import TABLE_IV_EI_FIT, fit_stiffness, table_iv_fast
+
+    fit = fit_stiffness(seg, "force")
+    assert fit["EI"] == pytest.approx(TABLE_IV_EI_FIT, rel=2e-3)
+    rows = table_iv_fast(seg, fit["EI"], "force")
+    np.testing.assert_allclose([r["predicted"] for r in rows], [p["predicted"] for p in fit["predicted"]],
+                               atol=1e-5)
+    # the fitted model reproduces every measurement within 1.5 mm (rms 0.8 mm)
+    assert fit["max_abs_error"] < 1.5

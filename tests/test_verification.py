@@ -152,3 +152,35 @@ def test_cli_ik_bad_targets(tmp_path, capsys):
     t.write_text("x,y,z,nx,ny,nz\n25,-15,40,0,0,3\n", "utf-8")
     assert main(["ik", "--targets", str(t)]) == 2
     assert "unit vector" in capsys.readouterr().err
+
+
+def test_build_stage_writes_sweeps_and_results(tmp_path, paper_robot, model):
+    from catr_fab.build import BuildContext, stage_verification
+
+    ctx = BuildContext(robot=paper_robot, out=tmp_path)
+    files = stage_verification(ctx)
+    names = sorted(f.name for f in files)
+    assert names == ["sweep-distal.csv", "sweep-proximal.csv", "verification.json"]
+    for j, seg in enumerate(model.segments):
+        cols = read_columns(tmp_path / f"sweep-{seg.name}.csv", SWEEP_COLUMNS, tuple(model.columns))
+        res = compare(model, cols)  # the expected file is a valid measured file: zero error
+        assert res["segments"][0]["name"] == seg.name and res["segments"][0]["max_error"] == 0.0
+    ws = ctx.results["workspace"]
+    assert 300 < ws["voxel_cm3"] < ws["bounding_cylinder_cm3"]
+    t4 = ctx.results["statics"]["table_iv"]
+    assert len(t4) == 9 and all(abs(r["predicted"] - r["measured"]) < 1.5 for r in t4)
+    # deterministic bytes
+    first = (tmp_path / "verification.json").read_bytes()
+    out2 = tmp_path / "again"
+    out2.mkdir()
+    stage_verification(BuildContext(robot=paper_robot, out=out2))
+    assert (out2 / "verification.json").read_bytes() == first
+
+
+def test_cli_ik_ga_method(tmp_path, capsys):
+    t = tmp_path / "t.csv"
+    t.write_text("x,y,z,nx,ny,nz\n20,0,45,0.6,0,0.8\n", "utf-8")
+    assert main(["ik", "--targets", str(t), "--method", "ga", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["method"] == "ga" and len(out["solutions"]) == 1
+    assert out["solutions"][0]["direction_error"] is not None

@@ -10,8 +10,9 @@ import pytest
 from catr_fab.kinematics import RobotModel
 from catr_fab.workspace import (
     _dex_from,
-    _shifts6,
     _fibonacci,
+    _shifts6,
+    alpha_volume,
     dexterity,
     hull_volume,
     projections,
@@ -52,7 +53,7 @@ def test_voxel_volume_of_a_box_and_its_holes():
     # remove an interior block of samples: raw occupancy sees a hole, closing+filling does not
     hole = np.all((P > 4) & (P < 6), axis=1)
     v_raw, _ = voxel_volume(P[~hole], 0.5, close=False, fill=False, boundary_weight=1.0)
-    v_fill, _ = voxel_volume(P[~hole], 0.5, close=True, boundary_weight=1.0)
+    v_fill, _ = voxel_volume(P[~hole], 0.5, close=True, fill=True, boundary_weight=1.0)
     assert v_raw == pytest.approx(1000.0 - 8.0, rel=1e-12)
     assert v_fill == pytest.approx(1000.0, rel=1e-12)
 
@@ -78,12 +79,30 @@ def test_voxel_of_a_ball_converges_to_the_ball():
     assert v["samples_per_voxel"] == 50
 
 
+def test_alpha_shape_keeps_an_enclosed_cavity():
+    """Spherical shell 5 ≤ r ≤ 10 mm: alpha shape and voxels (no filling) measure the shell,
+    the hull the full ball — the situation of the paper workspace's axial cavity."""
+    rng = np.random.default_rng(2)
+    v = rng.normal(size=(40_000, 3))
+    v /= np.linalg.norm(v, axis=1)[:, None]
+    r = (125.0 + (1000.0 - 125.0) * rng.random(40_000)) ** (1 / 3)  # uniform in the shell volume
+    P = v * r[:, None]
+    shell = 4 / 3 * math.pi * (1000.0 - 125.0)
+    # spacing ≈ (V/n)^(1/3) ≈ 0.45 mm: α = 2 mm spans it and stays below the 5 mm cavity; the
+    # faceted inner and outer surfaces lose a few % at this density
+    assert alpha_volume(P, 2.0) == pytest.approx(shell, rel=0.05)
+    assert voxel_volume(P, 1.0)[0] == pytest.approx(shell, rel=0.06)
+    # the hull ignores the cavity: the full ball, less the n^(-2/3) deficit (≈ 2 % at 40k)
+    assert hull_volume(P) == pytest.approx(4 / 3 * math.pi * 1000, rel=0.04)
+
+
 def test_paper_workspace_two_methods_roughly_agree(model):
-    P, N = sample_tips(model, 60_000, seed=3)
-    v = volumes(P)
-    # small sample: the methods differ by ~10 %; the benchmark shows < 5 % at 2M samples
+    P, N = sample_tips(model, 40_000, seed=3)
+    v = volumes(P, alpha=8.0)  # α above the rim spacing of only 40k samples
+    # small sample: coarse voxels (h ≈ 9 mm) over-read and the alpha shape under-reads, ~10 %
+    # apart; < 5 % at 1M samples (benchmark)
     assert v["relative_difference"] < 0.2
-    assert v["hull_cm3"] < v["bounding_cylinder_cm3"] < v["bounding_box_cm3"]
+    assert v["alpha_cm3"] < v["hull_cm3"] < v["bounding_cylinder_cm3"] < v["bounding_box_cm3"]
     # the reach: L_p + L_d + q_d,max = 70 mm along z
     assert v["extent_mm"]["z_max"] <= 70.0 + 1e-9
     np.testing.assert_allclose(np.linalg.norm(N, axis=1), 1.0, atol=1e-12)

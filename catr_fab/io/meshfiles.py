@@ -66,13 +66,16 @@ def stl_bytes(vertices: np.ndarray, faces: np.ndarray) -> bytes:
 
     Packed with numpy in the record layout of trimesh's ``export_stl`` (header, count, then
     normal + three corners + zero attribute per triangle); trimesh's own export spends 1–2 s per
-    tube validating face normals, this takes ≈ 0.1 s.  Normals are the unit face normals
-    (zero for a degenerate face, as trimesh writes them).
+    tube validating face normals, this takes ≈ 0.1 s.  Normals are the unit normals of the
+    float32 corners as stored (zero for a degenerate face, as trimesh writes them).
     """
     V = np.asarray(vertices, dtype=np.float64)
     F = np.asarray(faces, dtype=np.int64)
-    tri = V[F]
-    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    tri = V[F].astype(np.float32)
+    # Normals of the corners as stored (float32), so that a reader recomputing them from the
+    # file agrees (admesh otherwise "fixes" those of long sliver facets).
+    t64 = tri.astype(np.float64)
+    n = np.cross(t64[:, 1] - t64[:, 0], t64[:, 2] - t64[:, 0])
     norm = np.linalg.norm(n, axis=1)
     n = np.divide(n, norm[:, None], out=np.zeros_like(n), where=norm[:, None] > 0)
     rec = np.zeros(len(F), dtype=np.dtype([("normal", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")]))

@@ -104,6 +104,7 @@ class Search:
             F1, F2, _ = pm.evaluate(bo, bi)
             self.evaluations += bo.size * bi.size
         self.bo, self.bi, self.F1, self.F2 = bo, bi, F1, F2
+        self.seeds: list[tuple[float, float]] = []
         self.step = (bo[1] - bo[0] if bo.size > 1 else 1.0, bi[1] - bi[0] if bi.size > 1 else 1.0)
 
     def _masked(self, F1, F2, objective, f1_max, f2_max):
@@ -117,11 +118,19 @@ class Search:
         """``argmin`` of ``objective`` subject to ``f1 ≤ f1_max`` and ``f2 ≤ f2_max`` (lexicographic)."""
         P, S = self._masked(self.F1, self.F2, objective, f1_max, f2_max)
         k = _lex(P, S)
-        if k is None:
+        best = (math.inf, math.inf, math.nan, math.nan)
+        if k is not None:
+            i, j = np.unravel_index(k, P.shape)
+            best = (P[i, j], S[i, j], float(self.bo[i]), float(self.bi[j]))
+        # Earlier solutions are starting points too: near ε = 1 no grid point may satisfy
+        # f2 ≤ ε f2m, while the stage-1 optimum S_2m does.
+        for so, si in self.seeds:
+            F1, F2, _ = self.pm.evaluate([so], [si])
+            P1, S1 = self._masked(F1, F2, objective, f1_max, f2_max)
+            if (P1[0, 0], S1[0, 0]) < best[:2]:
+                best = (P1[0, 0], S1[0, 0], so, si)
+        if not np.isfinite(best[0]):
             return None
-        i, j = np.unravel_index(k, P.shape)
-        co, ci = float(self.bo[i]), float(self.bi[j])
-        best = (P[i, j], S[i, j], co, ci)
         lo_o, hi_o, lo_i, hi_i = self.box
         ho, hi = 2.0 * self.step[0], 2.0 * self.step[1]
         pm = self.pm
@@ -139,6 +148,8 @@ class Search:
             ho /= 8.0
             hi /= 8.0
         f1, f2 = (best[0], best[1]) if objective == "f1" else (best[1], best[0])
+        # Keep the stage-1 optima and the latest solution (a warm start for the next ε).
+        self.seeds = self.seeds[:2] + [(best[2], best[3])]
         return Solution(best[2], best[3], float(f1), float(f2), eps)
 
 
@@ -202,14 +213,18 @@ def trace_front(pm: PairModel, eps_step: float = 0.01, min_points: int = 25, max
         eps_list, schedule = _schedule(eps0, eps_step, min_points, max_points, i_max)
     sols = [(p1, math.nan), (p2, 1.0)]
     total = len(eps_list)
+    lost = 0
     for k, e in enumerate(eps_list):
         s = search.solve("f1", f2_max=e * f2m * (1.0 + 1e-12), eps=e)
-        if s is not None:
-            p = pm.point(s.beta_o, s.beta_i)
-            if p is not None:
-                sols.append((p, e))
+        p = pm.point(s.beta_o, s.beta_i) if s is not None else None
+        if p is not None:
+            sols.append((p, e))
+        else:
+            lost += 1
         if progress is not None:
             progress(k + 1, total)
+    if lost:
+        notes.append(f"{lost} of {total} ε-problems returned no realisable design (left out of the front)")
     keep = nondominated([s[0] for s in sols])
     points = [sols[k][0] for k in keep]
     eps = [sols[k][1] for k in keep]

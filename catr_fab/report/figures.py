@@ -136,3 +136,60 @@ def bent_assembly(model, rows: list[tuple[str, np.ndarray]], radius: float) -> s
         ax.set_zlabel("z mm")
         ax.tick_params(labelsize=6)
     return svg_of(fig)
+
+
+def _dim(ax, p0, p1, text, offset=(0.0, 0.0), color="#c62828"):
+    """A dimension arrow between two points with a label at its middle (+ offset)."""
+    ax.annotate("", xy=p1, xytext=p0, arrowprops=dict(arrowstyle="<->", color=color, lw=0.7,
+                                                        shrinkA=0, shrinkB=0))
+    mid = ((p0[0] + p1[0]) / 2 + offset[0], (p0[1] + p1[1]) / 2 + offset[1])
+    ax.text(mid[0], mid[1], text, color=color, fontsize=7, ha="center", va="center",
+            bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
+
+
+def slit_closeup(tube, length: float, title: str) -> str:
+    """Close-up of the first tenon-mortise slits of a tube with their dimensions (SPEC §4).
+
+    Draws the real removed regions (:func:`catr_fab.pattern.slit_region`) of slits 0 and 1 in
+    pattern coordinates ``(u, v)`` near the spine edge, the slit-0 centreline, and dimension
+    arrows for the spine half-arc, ``l_s``, the neck ``l_s - 2 d_h/tan θ_s``, the period ``p``,
+    ``d_h``, ``d_s``, the pitch and ``θ_s``.
+    """
+    from ..pattern import slit_centreline, slit_region, wave
+
+    w = wave(tube, length)
+    s = tube.slits
+    fig = new_figure(6.4, 3.6)
+    ax = fig.add_subplot(1, 1, 1)
+    u_hi = w.u0 + w.end + 1.6 * w.period
+    for k in (0, 1):
+        poly = slit_region(tube, length, k, chord=1e-4)
+        x, y = poly.exterior.xy
+        ax.fill(x, y, color="#90a4ae", lw=0.6, ec="#37474f")
+    c = slit_centreline(tube, length, 0)
+    ax.plot(c[:, 0], c[:, 1], color="k", lw=0.5, ls="--", label="slit centreline")
+    v0 = (0.5) * w.pitch
+    b, t = v0 - w.d_h / 2, v0 + w.d_h / 2
+    ax.axvspan(-0.05, w.u0, color="#ffe0b2", zorder=-2, label="spine (uncut)")
+    # j = 0 period: bottom plateau middle at base + l_s/2, top plateau from base+l_s/2-a to base+1.5l_s-a
+    base = w.u0 + w.end - w.l_s / 2.0
+    top0, top1 = base + w.l_s / 2 - w.flank_run, base + 1.5 * w.l_s - w.flank_run
+    _dim(ax, (0.0, b - 0.12), (w.u0, b - 0.12), "βR_o/2", (0, -0.04))
+    _dim(ax, (top0, t + 0.09), (top1, t + 0.09), f"l_s = {s.l_s:.4f}", (0, 0.04))
+    _dim(ax, (base + w.l_s / 2, b - 0.05), (base + 1.5 * w.l_s - 2 * w.flank_run, b - 0.05),
+         f"neck {s.neck:.4f}", (0, -0.035))
+    _dim(ax, (base + w.l_s / 2, b - 0.2), (base + w.l_s / 2 + w.period, b - 0.2), f"p = {w.period:.4f}", (0, -0.035))
+    _dim(ax, (top1 + 0.05, b), (top1 + 0.05, t), f"d_h = {s.d_h:g}", (0.12, 0))
+    mid_top = (top0 + top1) / 2
+    _dim(ax, (mid_top, t - w.r), (mid_top, t + w.r), f"d_s = {s.d_s:g}", (0.0, -0.07))
+    _dim(ax, (u_hi - 0.05, v0), (u_hi - 0.05, v0 + w.pitch), f"pitch {w.pitch:.4f}", (0.11, 0))
+    ax.text(base + w.l_s / 2 - w.flank_run / 2 + 0.04, v0, f"θ_s = {math.degrees(s.theta_s):.1f}°", fontsize=7,
+            ha="left", va="center", color="#1565c0")
+    ax.set_xlim(-0.05, u_hi + 0.1)
+    ax.set_ylim(b - 0.3, v0 + w.pitch + w.d_h / 2 + 0.15)
+    ax.set_aspect("equal")
+    ax.set_xlabel("u: arc length from the spine centre (mm)")
+    ax.set_ylabel("v: axial from pattern start (mm)")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7, loc="upper right")
+    return svg_of(fig)

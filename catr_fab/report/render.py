@@ -10,6 +10,7 @@ produces it.  Figures are inline SVG; there is no network access and no script.
 from __future__ import annotations
 
 import math
+import re
 from importlib import resources
 
 import numpy as np
@@ -62,6 +63,43 @@ def _paper_rows(robot: Robot, analysis: dict) -> dict:
     return {"residuals": residuals, "closure": closure, "angles": angles, "n_rounding": n_rounding}
 
 
+def _inline_svg(svg: str, prefix: str) -> str:
+    """A standalone SVG document made fit to inline: no XML prolog, element ids prefixed."""
+    start = svg.find("<svg")
+    svg = svg[start:] if start >= 0 else svg
+    return re.sub(r'\bid="([^"]+)"', lambda m: f'id="{prefix}-{m.group(1)}"', svg)
+
+
+def _crop(svg: str, x0: float, y0: float, width: float) -> str:
+    """The same SVG with its viewBox cut to ``[x0, x0 + width]`` × full height (a magnified detail)."""
+    m = re.search(r'viewBox="([-0-9.e ]+)"', svg)
+    _, _, _, H = (float(v) for v in m.group(1).split())
+    svg = svg.replace(m.group(0), f'viewBox="{x0!r} {y0!r} {width!r} {H!r}"', 1)
+    return re.sub(r'(<svg[^>]*?) width="[^"]*" height="[^"]*"', r'\1', svg, count=1)
+
+
+def _pattern_context(robot: Robot, cut: dict | None) -> list[dict] | None:
+    """Per tube: the real cut sheet (zoomable SVG), a dimensioned slit close-up, cut-list numbers."""
+    if not cut:
+        return None
+    from ..io.svg import svg_text
+
+    by_name = {t["name"]: t for t in cut["cutlist"]["tubes"]}
+    out = []
+    for seg, which, tube in robot.tubes():
+        name = f"{seg.name}-{which}"
+        entry = by_name[name]
+        sheet_svg = svg_text(cut["sheets"][name])
+        out.append({
+            "name": name,
+            "entry": entry,
+            "sheet_svg": _inline_svg(sheet_svg, name),
+            "detail_svg": _inline_svg(_crop(sheet_svg, tube.base_length - 0.5, 0.0, 6.0), f"{name}-detail"),
+            "closeup_svg": figures.slit_closeup(tube, seg.length, f"{name}: slits 0 and 1 near the spine edge"),
+        })
+    return out
+
+
 def report_context(robot: Robot, results: dict) -> dict:
     """Everything the template shows, as plain data and SVG strings."""
     from .. import __version__
@@ -90,6 +128,8 @@ def report_context(robot: Robot, results: dict) -> dict:
             ("pushed: θ_down (stroke-limited)", np.array(push))]
     figs["assembly"] = figures.bent_assembly(model, rows, radius=robot.segments[0].outer.R_o)
 
+    pattern = _pattern_context(robot, results.get("cut"))
+
     checks = analysis["checks"]
     counts = {lvl: sum(c["level"] == lvl for c in checks) for lvl in ("error", "warning", "info")}
     return {
@@ -101,6 +141,7 @@ def report_context(robot: Robot, results: dict) -> dict:
         "counts": counts,
         "paper": _paper_rows(robot, analysis),
         "figures": figs,
+        "pattern": pattern,
         "results": results,
         "deg": _deg,
     }
