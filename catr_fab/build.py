@@ -147,6 +147,85 @@ def stage_verification(ctx: BuildContext) -> list[Path]:
     return files
 
 
+#: Materials tried, in order, when the design's own material admits no physical design: the
+#: report then shows what the front would be, labelled as such (issue 5: say it plainly).
+OPTIMISE_FALLBACK_MATERIALS = ("SS304-spring", "NiTi")
+
+
+def stage_optimise(ctx: BuildContext) -> list[Path]:
+    """The slit optimiser's front for the design's tubes, into ``optimise/`` (issues 5, 7).
+
+    The build evaluates, it does not replace the design: the physical formulation (SPEC §5) is
+    traced for the design's own materials; when they admit no design (annealed SS304 does not,
+    inside Table I), the reason is recorded and the front is traced with the first feasible
+    material of :data:`OPTIMISE_FALLBACK_MATERIALS`, labelled as such.  ``ctx.results["optimise"]``
+    holds the summary, the infeasibility reason (or ``None``) and the material used.
+    """
+    from .errors import InputError
+    from .io.optimise_files import write_optimise_outputs
+    from .optimise import optimise_robot
+
+    infeasible = None
+    material = None
+    try:
+        result = optimise_robot(ctx.robot, "physical", relaxation=False)
+    except InputError as exc:
+        infeasible = str(exc)
+        result = None
+        for material in OPTIMISE_FALLBACK_MATERIALS:
+            try:
+                result = optimise_robot(ctx.robot, "physical", material=material, relaxation=False)
+                break
+            except InputError:
+                continue
+    if result is None:
+        ctx.results["optimise"] = {"infeasible": infeasible, "material": None, "summary": None, "result": None}
+        return []
+    files, summary = write_optimise_outputs(result, ctx.out / "optimise", png=False)
+    ctx.results["optimise"] = {"infeasible": infeasible, "material": material, "summary": summary,
+                               "front_svg": (ctx.out / "optimise" / "front.svg").read_text("utf-8")}
+    return files
+
+
+#: Six position targets on a line across the workspace (paper Fig. 10 prints none; issue 6).
+IK_LINE = ((25.0, -15.0, 40.0), (25.0, 15.0, 40.0))
+
+
+def stage_ik(ctx: BuildContext) -> list[Path]:
+    """``ik.json``: the six-point line path solved by the fast IK, warm and cold (issue 6, 7).
+
+    Seconds are measured here and kept out of every file (deterministic outputs); they reach the
+    report through ``ctx.results["ik"]`` only.
+    """
+    import numpy as np
+
+    from .ik import FastIK, line_path
+    from .io.atomic import write_text
+    from .kinematics import RobotModel
+
+    model = RobotModel.from_design(ctx.robot)
+    solver = FastIK(model)
+    targets = line_path(IK_LINE[0], IK_LINE[1], 6)
+    warm = solver.solve(targets, path=True)
+    cold = solver.solve(targets, path=False)
+    data = {
+        "targets": targets.tolist(),
+        "method": "fast",
+        "path": warm.rows(),
+    }
+    for row in data["path"]:
+        row.pop("seconds", None)
+    ctx.results["ik"] = {
+        "targets": targets, "solutions": warm.A, "position_error_max": float(np.max(warm.position_error)),
+        "reachable": bool(np.all(warm.reachable)),
+        "seconds_warm_median": float(np.median(warm.seconds)),
+        "seconds_cold_median": float(np.median(cold.seconds)),
+    }
+    path = ctx.out / "ik.json"
+    write_text(path, _json(data))
+    return [path]
+
+
 def stage_report(ctx: BuildContext) -> list[Path]:
     from .report.render import render_report
 
@@ -198,7 +277,9 @@ STAGES: list[tuple[str, Callable[[BuildContext], list[Path]]]] = [
     ("analyse", stage_analyse),
     ("kinematics", stage_kinematics),
     ("cut", stage_cut),
+    ("optimise", stage_optimise),
     ("verification", stage_verification),
+    ("ik", stage_ik),
     ("mesh", stage_mesh),
     ("inspect", stage_inspect),
 ]

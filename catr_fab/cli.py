@@ -287,11 +287,8 @@ def _cmd_inspect(args) -> int:
 
 def _cmd_optimise(args) -> int:
     """Trace the slit-design front of every segment and write the chosen design (SPEC §5, §8)."""
-    from .io.atomic import write_bytes, write_text
-    from .io.csvio import write_rows
-    from .io.design_toml import dumps_design
-    from .optimise import CSV_COLUMNS, csv_rows, optimise_robot, parse_pick
-    from .optimise.figure import front_figure
+    from .io.optimise_files import write_optimise_outputs
+    from .optimise import optimise_robot, parse_pick
 
     robot = _load(args)
     pick = parse_pick(args.pick)
@@ -317,15 +314,7 @@ def _cmd_optimise(args) -> int:
         if live is not None:
             live.stop()
     out = Path(args.output)
-    rows = [[str(x) if isinstance(x, int) else x for x in row] for row in csv_rows(result)]
-    files = [
-        write_text(out / "pareto.csv", write_rows(CSV_COLUMNS, rows)),
-        write_text(out / "design.toml", dumps_design(result.robot)),
-        write_bytes(out / "front.svg", front_figure(result, "svg")),
-        write_bytes(out / "front.png", front_figure(result, "png")),
-    ]
-    summary = {**result.summary, "files": [f.name for f in files] + ["summary.json"]}
-    files.append(write_text(out / "summary.json", json.dumps(summary, indent=2, ensure_ascii=False) + "\n"))
+    files, summary = write_optimise_outputs(result, out)
     if args.json:
         _emit_json(summary)
         return 0

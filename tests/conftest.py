@@ -33,3 +33,15 @@ def single_robot():
 def paper_toml_text() -> str:
     """Text of ``templates/paper-dual-segment.toml``."""
     return (TEMPLATES / "paper-dual-segment.toml").read_text("utf-8")
+
+
+@pytest.fixture(scope="session")
+def paper_build(tmp_path_factory):
+    """One full ``catr-fab build`` of the paper design: ``(output folder, summary dict)``.
+
+    Shared by the build and report tests: the full pipeline costs seconds, so it runs once.
+    """
+    from catr_fab.build import run_build
+
+    out = tmp_path_factory.mktemp("paper-build") / "paper-dual-segment"
+    return out, run_build(load_design(None), out)

@@ -20,10 +20,8 @@ from catr_fab.kinematics import RobotModel
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    out = tmp_path_factory.mktemp("b") / "paper"
-    summary = run_build(load_design(None), out)
-    return out, summary
+def built(paper_build):
+    return paper_build
 
 
 def test_manifest_lists_every_file_with_its_sha256(built):
@@ -45,7 +43,14 @@ def test_manifest_lists_every_file_with_its_sha256(built):
 
 def test_expected_files_exist(built):
     out, summary = built
-    for name in ("analysis.json", "design.toml", "kinematics.json", "report.html", "manifest.json"):
+    names = ["analysis.json", "design.toml", "kinematics.json", "report.html", "manifest.json",
+             "cutlist.json", "inspection.json", "verification.json", "ik.json", "assembly.glb",
+             "optimise/pareto.csv", "optimise/design.toml"]
+    for seg in ("proximal", "distal"):
+        for tube in ("outer", "inner"):
+            names += [f"{seg}-{tube}.{ext}" for ext in ("dxf", "svg", "stl", "3mf", "glb")]
+        names.append(f"sweep-{seg}.csv")
+    for name in names:
         assert (out / name).is_file(), name
     assert [s["stage"] for s in summary["stages"]][-1] == "report"
 

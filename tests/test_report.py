@@ -21,7 +21,8 @@ from catr_fab.paper import TABLE3, TUBES_OD_ID_MM
 from catr_fab.report.render import render_report
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-REQUIRED_SECTIONS = ("summary", "parameters", "derived", "checks", "paper", "bending")
+REQUIRED_SECTIONS = ("summary", "parameters", "derived", "checks", "paper", "bending", "pattern", "mesh",
+                     "optimiser", "verification", "workspace", "ik", "statics")
 
 
 @pytest.fixture(scope="module")
@@ -30,8 +31,9 @@ def robot():
 
 
 @pytest.fixture(scope="module")
-def report_html(robot):
-    return render_report(robot, {"analyse": analyse(robot)})
+def report_html(paper_build):
+    out, _ = paper_build
+    return (out / "report.html").read_text("utf-8")
 
 
 class _Collect(html.parser.HTMLParser):
@@ -60,9 +62,23 @@ def test_report_has_every_section_and_is_self_contained(report_html):
     assert report_html.count("<svg") >= 2
 
 
-def test_report_is_deterministic(robot, report_html):
-    again = render_report(robot, {"analyse": analyse(robot)})
-    assert again == report_html
+def test_report_is_deterministic(robot):
+    once = render_report(robot, {"analyse": analyse(robot)})
+    assert render_report(robot, {"analyse": analyse(robot)}) == once
+
+
+def test_every_stage_section_has_content(report_html):
+    # a section whose stage ran shows its data, never the "did not run" note
+    assert "did not run" not in report_html
+    assert "was not sampled" not in report_html
+    for text in ("cut path mm", "genus (1 + N)", "non-dominated designs", "sweep-proximal.csv",
+                 "task-space volume", "median time per target, warm-started", "paper, measured mm"):
+        assert text in report_html, text
+
+
+def test_report_without_stages_says_what_did_not_run(robot):
+    html = render_report(robot, {"analyse": analyse(robot)})
+    assert html.count("did not run") >= 4
 
 
 def test_report_shows_table3_residuals_computed_from_the_printed_values(report_html):
@@ -90,6 +106,18 @@ def _chromium(args, tmp_path):
 
 def _console_errors(stderr: str) -> list[str]:
     return [line for line in stderr.splitlines() if ":CONSOLE" in line]
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium not installed (apt-get install chromium; .ci/run does)")
+def test_every_cut_svg_opens_in_chromium_without_console_errors(paper_build, tmp_path):
+    out, _ = paper_build
+    svgs = sorted(out.glob("*.svg"))
+    assert len(svgs) == 4
+    for svg in svgs:
+        res = _chromium(["--dump-dom", svg.as_uri()], tmp_path)
+        assert res.returncode == 0, res.stderr[-1000:]
+        assert _console_errors(res.stderr) == [], svg.name
+        assert 'id="CUT"' in res.stdout and "<path" in res.stdout, svg.name
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium not installed (apt-get install chromium; .ci/run does)")

@@ -185,7 +185,8 @@ def _point_summary(seg: Segment, pt: PairPoint) -> dict:
 
 def optimise_robot(robot: Robot, formulation: str = "physical", pick: Pick | None = None,
                    material: str | None = None, kerf: float = DEFAULT_KERF, min_points: int = 25,
-                   max_points: int = 120, theta_max: float | None = None, progress=None) -> OptimiseResult:
+                   max_points: int = 120, theta_max: float | None = None, progress=None,
+                   relaxation: bool = True) -> OptimiseResult:
     """Trace the front of every segment and build the chosen design (paper Sec. III; SPEC §5).
 
     Parameters
@@ -197,6 +198,8 @@ def optimise_robot(robot: Robot, formulation: str = "physical", pick: Pick | Non
     material : override every tube's material by this name from ``robot.materials``.
     kerf : mm.  min_points, max_points : stage-2 solves per front (see :func:`trace_front`).
     theta_max : optional cap on ``θ_up`` in degrees (physical only).
+    relaxation : compute the continuous-``N`` cvxpy bound of the chosen point (the cvxpy import
+        alone costs ~1 s; the build skips it).
     progress : ``callable(segment_index, done, total)``.
 
     Raises
@@ -253,7 +256,8 @@ def optimise_robot(robot: Robot, formulation: str = "physical", pick: Pick | Non
                 idx = min(range(len(points)), key=lambda j: abs(points[j].f1 - chosen.f1) + abs(points[j].f2 - chosen.f2))
                 chosen = points[idx]
         front.points = points
-        rel = relaxation_bound(pm, chosen.outer.beta, chosen.inner.beta)
+        rel = (relaxation_bound(pm, chosen.outer.beta, chosen.inner.beta) if relaxation else
+               {"skipped": "relaxation bound not computed (optimise_robot(relaxation=False), as in the build)"})
         t3 = []
         for label, tp in table_iii_points(seg, form):
             dom = _dominating(points, tp.f1, tp.f2)

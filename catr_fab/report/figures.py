@@ -38,11 +38,14 @@ def new_figure(w: float = 6.4, h: float = 3.6, **kw):
     return plt.figure(figsize=(w, h), **kw)
 
 
-def svg_of(fig) -> str:
-    """The figure as SVG text without XML prolog or timestamps; closes the figure."""
+def svg_of(fig, dpi: float = 100) -> str:
+    """The figure as SVG text without XML prolog or timestamps; closes the figure.
+
+    ``dpi`` sets the resolution of rasterised artists only (vector parts stay vector).
+    """
     plt = _mpl()
     buf = io.StringIO()
-    fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None, "Creator": "catr_fab"})
+    fig.savefig(buf, format="svg", bbox_inches="tight", dpi=dpi, metadata={"Date": None, "Creator": "catr_fab"})
     plt.close(fig)
     text = buf.getvalue()
     start = text.find("<svg")
@@ -193,3 +196,90 @@ def slit_closeup(tube, length: float, title: str) -> str:
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7, loc="upper right")
     return svg_of(fig)
+
+
+def sweep_paths(sweeps: list[tuple[str, np.ndarray, np.ndarray]]) -> str:
+    """Expected tip paths of the bench sweep ``D_p: 0 → 2 → -2 → 0`` (SPEC §7), x–z plane.
+
+    ``sweeps``: ``(segment name, D_p (r,), tips (r, 3))`` in each segment's base frame.
+    """
+    fig = new_figure(6.4, 3.4)
+    axes = fig.subplots(1, len(sweeps), squeeze=False)[0]
+    for ax, (name, D, P) in zip(axes, sweeps):
+        sc = ax.scatter(P[:, 0], P[:, 2], c=D, cmap="coolwarm", s=8, vmin=-2.0, vmax=2.0)
+        ax.plot(P[:, 0], P[:, 2], color="0.6", lw=0.5, zorder=-1)
+        ax.plot([0], [0], "ks", ms=4)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(f"{name}: expected tip, 0.1 mm steps", fontsize=8)
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("z (mm)")
+    fig.colorbar(sc, ax=list(axes), label="D_p (mm)", shrink=0.8)
+    return svg_of(fig)
+
+
+def workspace_projections(points: np.ndarray, volume_cm3: float | None) -> str:
+    """Occupancy of sampled tip positions projected on the x–z and x–y planes (cf. Fig. 7(c))."""
+    fig = new_figure(6.4, 3.2)
+    axes = fig.subplots(1, 2)
+    m = float(np.abs(points).max()) * 1.02
+    for ax, (a, b, la, lb) in zip(axes, ((0, 2, "x", "z"), (0, 1, "x", "y"))):
+        H, ea, eb = np.histogram2d(points[:, a], points[:, b], bins=90, range=[(-m, m), (-m, m)])
+        ax.imshow(np.log1p(H.T), origin="lower", extent=(ea[0], ea[-1], eb[0], eb[-1]), cmap="Blues",
+                  interpolation="nearest")
+        ax.set_xlabel(f"{la} (mm)")
+        ax.set_ylabel(f"{lb} (mm)")
+        ax.grid(False)
+    title = f"{len(points):,} sampled tips"
+    if volume_cm3 is not None:
+        title += f", voxel volume ≈ {volume_cm3:.0f} cm³"
+    fig.suptitle(title, fontsize=8)
+    return svg_of(fig)
+
+
+def ik_path(model, targets: np.ndarray, solutions: np.ndarray, radius: float) -> str:
+    """The robot's shapes solving a path of position targets (cf. Fig. 10)."""
+    fig = new_figure(4.8, 4.2)
+    ax = fig.add_subplot(1, 1, 1, projection="3d")
+    cmap = __import__("matplotlib").colormaps["viridis"]
+    for k, A in enumerate(solutions):
+        pts, _ = backbone(model, A)
+        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color=cmap(k / max(len(solutions) - 1, 1)), lw=1.4)
+    ax.plot(targets[:, 0], targets[:, 1], targets[:, 2], "k--", lw=0.7)
+    ax.scatter(targets[:, 0], targets[:, 1], targets[:, 2], color="red", s=10, label="targets")
+    ax.set_xlabel("x mm")
+    ax.set_ylabel("y mm")
+    ax.set_zlabel("z mm")
+    ax.view_init(elev=18, azim=-60)
+    ax.legend(loc="upper left", fontsize=7)
+    return svg_of(fig)
+
+
+def tube_views(views: list[tuple[str, np.ndarray, np.ndarray]]) -> str:
+    """3D pictures of real tube meshes (the start of each pattern), rasterised inside the SVG.
+
+    ``views``: ``(title, vertices (v, 3), faces (f, 3))``; the faces are drawn as given.
+    """
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    fig = new_figure(2.4 * len(views), 3.6)
+    for k, (title, V, F) in enumerate(views):
+        ax = fig.add_subplot(1, len(views), k + 1, projection="3d")
+        tri = V[F]
+        # Lambert shading from a fixed light so the slits read as cuts.
+        n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        n /= np.linalg.norm(n, axis=1, keepdims=True) + 1e-300
+        light = np.array([0.4, -0.8, 0.45]) / np.linalg.norm([0.4, -0.8, 0.45])
+        shade = 0.35 + 0.65 * np.clip(n @ light, 0, 1)
+        colors = np.column_stack([0.55 * shade, 0.62 * shade, 0.70 * shade, np.ones_like(shade)])
+        coll = Poly3DCollection(tri, facecolors=colors, edgecolors="none", rasterized=True)
+        ax.add_collection3d(coll)
+        lo, hi = tri.reshape(-1, 3).min(axis=0), tri.reshape(-1, 3).max(axis=0)
+        mid, span = (lo + hi) / 2, (hi - lo).max() / 2
+        ax.set_xlim(mid[0] - span, mid[0] + span)
+        ax.set_ylim(mid[1] - span, mid[1] + span)
+        ax.set_zlim(mid[2] - span, mid[2] + span)
+        ax.set_box_aspect((1, 1, 1))
+        ax.view_init(elev=10, azim=-70)
+        ax.set_axis_off()
+        ax.set_title(title, fontsize=8)
+    return svg_of(fig, dpi=220)

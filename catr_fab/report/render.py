@@ -67,7 +67,10 @@ def _inline_svg(svg: str, prefix: str) -> str:
     """A standalone SVG document made fit to inline: no XML prolog, element ids prefixed."""
     start = svg.find("<svg")
     svg = svg[start:] if start >= 0 else svg
-    return re.sub(r'\bid="([^"]+)"', lambda m: f'id="{prefix}-{m.group(1)}"', svg)
+    svg = re.sub(r'\bid="([^"]+)"', lambda m: f'id="{prefix}-{m.group(1)}"', svg)
+    # keep internal references (glyphs, clip paths) pointing at the renamed ids
+    svg = re.sub(r'((?:xlink:)?href)="#([^"]+)"', lambda m: f'{m.group(1)}="#{prefix}-{m.group(2)}"', svg)
+    return re.sub(r'url\(#([^)]+)\)', lambda m: f"url(#{prefix}-{m.group(1)})", svg)
 
 
 def _crop(svg: str, x0: float, y0: float, width: float) -> str:
@@ -98,6 +101,105 @@ def _pattern_context(robot: Robot, cut: dict | None) -> list[dict] | None:
             "closeup_svg": figures.slit_closeup(tube, seg.length, f"{name}: slits 0 and 1 near the spine edge"),
         })
     return out
+
+
+def _optimise_context(opt: dict | None) -> dict | None:
+    if not opt:
+        return None
+    s = opt.get("summary")
+    return {
+        "infeasible": opt.get("infeasible"),
+        "material": opt.get("material"),
+        "front_svg": _inline_svg(opt["front_svg"], "front") if opt.get("front_svg") else None,
+        "segments": s["segments"] if s else [],
+        "notes": s["notes"] if s else [],
+    }
+
+
+def _verification_context(robot: Robot, ver: dict | None, ws: dict | None) -> dict | None:
+    if not ver:
+        return None
+    from ..verification import expected_sweep
+    from ..workspace import sample_tips
+
+    model = RobotModel.from_design(robot)
+    sweeps = []
+    for j, seg in enumerate(model.segments):
+        _, D, tips = expected_sweep(model, j)
+        sweeps.append((seg.name, D, tips))
+    out = {"sweeps": ver["sweeps"], "paper_mean_error": ver.get("paper_mean_error", {}),
+           "protocol": ver.get("protocol", ""), "sweep_svg": figures.sweep_paths(sweeps)}
+    if ws:
+        P, _ = sample_tips(model, int(ws.get("samples", 50_000)), seed=0)
+        out["workspace"] = ws
+        out["workspace_svg"] = figures.workspace_projections(P, ws.get("voxel_cm3"))
+    return out
+
+
+def _statics_context(robot: Robot, st: dict | None) -> dict | None:
+    """Table IV: the paper's measurements beside three stiffness models (issue 6, Eqs. 6–9)."""
+    if not st:
+        return None
+    from ..errors import CatrFabError
+    from ..statics import SegmentStatics, table_iv_fast
+
+    seg = robot.segments[0]
+    models = [("EI fitted to Table IV", st["EI_fit"])]
+    for moment, label in (("bend", "spine only, I_bend (the paper's model)"), ("axis", "welded spines, ∫x²dA")):
+        models.append((label, SegmentStatics.from_segment(seg, moment).EI))
+    columns = []
+    for label, EI in models:
+        try:
+            values = [r["predicted"] for r in table_iv_fast(seg, EI)]
+        except CatrFabError:
+            values = None  # no equilibrium: the segment folds over under the load
+        columns.append({"label": label, "EI": EI, "values": values})
+    rows = [{"Dp": r["Dp"], "load_g": r["load_g"], "measured": r["measured"]} for r in st["table_iv"]]
+    return {"rows": rows, "columns": columns, "mode": st.get("mode", ""), "note": st.get("note", "")}
+
+
+def _ik_context(robot: Robot, ik: dict | None) -> dict | None:
+    if not ik:
+        return None
+    from ..paper import IK_SECONDS_PER_TARGET
+
+    model = RobotModel.from_design(robot)
+    worst = max(ik["seconds_warm_median"], ik["seconds_cold_median"]) * 1000.0
+    # The next power of ten above the measured median: deterministic unless the time sits
+    # within noise of a decade boundary (0.25 ms here, far from 1 ms).
+    bound = 10.0 ** math.ceil(math.log10(max(worst, 1e-6)))
+    return {**{k: v for k, v in ik.items() if k not in ("targets", "solutions", "seconds_warm_median",
+                                                       "seconds_cold_median")},
+            "time_bound_ms": bound,
+            "paper_seconds": IK_SECONDS_PER_TARGET,
+            "svg": figures.ik_path(model, np.asarray(ik["targets"]), np.asarray(ik["solutions"]),
+                                   robot.segments[0].outer.R_o)}
+
+
+#: Chord (mm) of the coarse meshes drawn in the report: a picture, not a measurement.
+PICTURE_CHORD = 2e-3
+
+
+def _mesh_context(robot: Robot, insp: dict | None) -> dict | None:
+    if not insp:
+        return None
+    from ..mesh import tube_mesh
+
+    rows = []
+    for name, r in insp["tubes"].items():
+        rows.append({"name": name, "watertight": r["watertight"], "genus": r["genus"],
+                     "expected_genus": r["analytic"].get("genus"), "triangles": r.get("mesh", {}).get("triangles"),
+                     "segments_per_turn": r.get("mesh", {}).get("segments_per_turn"),
+                     "rel": r["relative_error"], "passed": r.get("passed")})
+    views = []
+    for seg, which, _t in robot.tubes():
+        m = tube_mesh(seg, which, chord=PICTURE_CHORD, validate=False)
+        V, F = m.vertices, m.faces
+        z = V[F][:, :, 2]
+        keep = np.all((z > m.pattern_start - 0.8) & (z < m.pattern_start + 2.5), axis=1)
+        views.append((f"{seg.name}-{which}", V, F[keep]))
+    return {"rows": rows, "chord": insp.get("chord"), "passed": insp.get("passed"),
+            "views_svg": figures.tube_views(views), "convergence": insp.get("convergence")}
 
 
 def report_context(robot: Robot, results: dict) -> dict:
@@ -142,6 +244,11 @@ def report_context(robot: Robot, results: dict) -> dict:
         "paper": _paper_rows(robot, analysis),
         "figures": figs,
         "pattern": pattern,
+        "optimise": _optimise_context(results.get("optimise")),
+        "verification": _verification_context(robot, results.get("verification"), results.get("workspace")),
+        "statics": _statics_context(robot, results.get("statics")),
+        "ik": _ik_context(robot, results.get("ik")),
+        "mesh": _mesh_context(robot, results.get("inspect")),
         "results": results,
         "deg": _deg,
     }
