@@ -133,6 +133,7 @@ def stage_verification(ctx: BuildContext) -> list[Path]:
     ws.update(paper_cm3=PAPER_VOLUME_CM3, q_p="as designed (paper: inactive)",
               note="quick voxel estimate (50k samples); converged hull/voxel study in benchmarks/README.md")
     ctx.results["workspace"] = ws
+    ctx.results["workspace_points"] = P  # the report draws these; not written to any file
     statics = None
     if ctx.robot.name == "paper-dual-segment":  # Table IV was measured on this design only
         rows = table_iv_fast(ctx.robot.segments[0], TABLE_IV_EI_FIT, mode="force")
@@ -150,6 +151,9 @@ def stage_verification(ctx: BuildContext) -> list[Path]:
 #: Materials tried, in order, when the design's own material admits no physical design: the
 #: report then shows what the front would be, labelled as such (issue 5: say it plainly).
 OPTIMISE_FALLBACK_MATERIALS = ("SS304-spring", "NiTi")
+#: The build's front resolution: 8–20 stage-2 solves per front (≥ 20 designs per pair, ≈ 0.3 s
+#: for both pairs); ``catr-fab optimise`` traces the full 25–120.
+BUILD_FRONT = {"min_points": 8, "max_points": 20}
 
 
 def stage_optimise(ctx: BuildContext) -> list[Path]:
@@ -168,13 +172,13 @@ def stage_optimise(ctx: BuildContext) -> list[Path]:
     infeasible = None
     material = None
     try:
-        result = optimise_robot(ctx.robot, "physical", relaxation=False)
+        result = optimise_robot(ctx.robot, "physical", relaxation=False, **BUILD_FRONT)
     except InputError as exc:
         infeasible = str(exc)
         result = None
         for material in OPTIMISE_FALLBACK_MATERIALS:
             try:
-                result = optimise_robot(ctx.robot, "physical", material=material, relaxation=False)
+                result = optimise_robot(ctx.robot, "physical", material=material, relaxation=False, **BUILD_FRONT)
                 break
             except InputError:
                 continue
@@ -226,6 +230,14 @@ def stage_ik(ctx: BuildContext) -> list[Path]:
     return [path]
 
 
+def stage_report_parts(ctx: BuildContext) -> list[Path]:
+    """The report's figures that do not need the meshes, drawn while the meshes are built."""
+    from .report.render import PARTS, report_parts
+
+    ctx.results["report_parts"] = report_parts(ctx.robot, ctx.results, [n for n in PARTS if n != "mesh"])
+    return []
+
+
 def stage_report(ctx: BuildContext) -> list[Path]:
     from .report.render import render_report
 
@@ -237,15 +249,18 @@ def stage_report(ctx: BuildContext) -> list[Path]:
 def stage_mesh(ctx: BuildContext) -> list[Path]:
     """Meshes ``<segment>-<tube>.<fmt>`` and ``assembly.glb`` (issue 4; SPEC §8).
 
-    Options: ``chord`` (mm, default :data:`catr_fab.mesh.DEFAULT_CHORD`), ``mesh_formats``
-    (default ``("stl", "3mf", "glb")``).  ``ctx.results["mesh"]`` holds the summary (with
-    seconds) and the :class:`~catr_fab.mesh.TubeMesh` objects (``"meshes"``) for inspection.
+    Options: ``chord`` (mm; default ``None``: the angular step
+    :data:`catr_fab.mesh.DEFAULT_ANGULAR_STEP` on every tube), ``mesh_formats`` (default
+    ``("stl", "3mf", "glb")``).  Two threads mesh and write the tubes; the files are written
+    plainly (not fsynced one by one): the whole folder is swapped into place when complete.
+    ``ctx.results["mesh"]`` holds the summary (with seconds) and the
+    :class:`~catr_fab.mesh.TubeMesh` objects (``"meshes"``) for inspection.
     """
     from .io.meshfiles import FORMATS, write_robot_meshes
 
     files, meshes, summary = write_robot_meshes(
         ctx.robot, ctx.out, formats=tuple(ctx.options.get("mesh_formats") or FORMATS),
-        chord=ctx.options.get("chord"))
+        chord=ctx.options.get("chord"), workers=int(ctx.options.get("mesh_workers", 2)), durable=False)
     ctx.results["mesh"] = {"summary": summary, "meshes": meshes}
     return files
 
@@ -254,18 +269,25 @@ def stage_inspect(ctx: BuildContext) -> list[Path]:
     """``inspection.json``: every tube mesh against the analytic integrals (issue 4; SPEC §8).
 
     The in-memory meshes are inspected — the exact arrays the 3MF holds (STL/GLB round them to
-    float32, which moves the volume by < 1e-6 relative; tests/test_inspect.py).  Timings stay
+    float32, which moves the volume by < 1e-6 relative; tests/test_inspect.py) — with the
+    builder's topology reused and the through-slit section of the middle slit (every cell of a
+    tube mesh is the same cell translated by whole pitches; ``catr-fab inspect --all-slits``
+    and tests/test_inspect.py measure every slit).  Two threads, one tube each.  Timings stay
     out of the file so that the same design gives the same bytes.
     """
+    from concurrent.futures import ThreadPoolExecutor
+
     from .inspection import inspect_tube
     from .io.atomic import write_text
 
     summary = ctx.results["mesh"]["summary"]
-    tubes = {}
-    for seg, which, _tube in ctx.robot.tubes():
-        tubes[f"{seg.name}-{which}"] = inspect_tube(seg, which, summary["chord"])
-    data = {"design": ctx.robot.name, "chord": summary["chord"], "units": "mm",
-            "passed": all(t["passed"] for t in tubes.values()), "tubes": tubes}
+    chord = ctx.options.get("chord")
+    names = [(f"{seg.name}-{which}", seg, which) for seg, which, _tube in ctx.robot.tubes()]
+    with ThreadPoolExecutor(int(ctx.options.get("mesh_workers", 2))) as pool:
+        found = list(pool.map(lambda t: inspect_tube(t[1], t[2], chord, slits="middle"), names))
+    tubes = {name: r for (name, _, _), r in zip(names, found)}
+    data = {"design": ctx.robot.name, "chord": summary["chord"], "angular_step": summary.get("angular_step"),
+            "units": "mm", "passed": all(t["passed"] for t in tubes.values()), "tubes": tubes}
     ctx.results["inspect"] = data
     path = ctx.out / "inspection.json"
     write_text(path, _json(data))
@@ -280,6 +302,7 @@ STAGES: list[tuple[str, Callable[[BuildContext], list[Path]]]] = [
     ("optimise", stage_optimise),
     ("verification", stage_verification),
     ("ik", stage_ik),
+    ("report-parts", stage_report_parts),
     ("mesh", stage_mesh),
     ("inspect", stage_inspect),
 ]
@@ -298,6 +321,25 @@ def _sha256(path: Path) -> str:
     return h.hexdigest()
 
 
+#: Stages run in a second process alongside the others (they depend only on the design).
+BACKGROUND_STAGES = frozenset({"mesh", "inspect"})
+
+
+def _run_in_child(robot: Robot, out: Path, options: dict, stages) -> tuple[dict, list]:
+    """Run ``stages`` in this (child) process; return their results without heavy arrays."""
+    # One thread here: the parent process keeps the other core busy with the other stages.
+    ctx = BuildContext(robot=robot, out=out, options={"mesh_workers": 1, **options})
+    done = []
+    for name, fn in stages:
+        t0 = time.perf_counter()
+        files = fn(ctx)
+        done.append((name, time.perf_counter() - t0, [f.name for f in files]))
+    results = dict(ctx.results)
+    if "mesh" in results:  # the meshes themselves stay here; the report draws its own coarse ones
+        results["mesh"] = {k: v for k, v in results["mesh"].items() if k != "meshes"}
+    return results, done
+
+
 def run_build(robot: Robot, dest: Path, options: dict | None = None, progress=None) -> dict:
     """Run every stage into a temporary folder and swap it into ``dest`` (SPEC §8).
 
@@ -312,14 +354,45 @@ def run_build(robot: Robot, dest: Path, options: dict | None = None, progress=No
     tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.building.", dir=dest.parent))
     ctx = BuildContext(robot=robot, out=tmp, options=dict(options or {}))
     stages = []
+
+    def record(name, dt, files):
+        stages.append({"stage": name, "seconds": round(dt, 4), "files": sorted(f.name for f in files)})
+        if progress is not None:
+            progress(name, dt)
+
     try:
-        for name, fn in STAGES + FINAL_STAGES:
+        background = [(n, f) for n, f in STAGES if n in BACKGROUND_STAGES]
+        foreground = [(n, f) for n, f in STAGES if n not in BACKGROUND_STAGES]
+        pool = future = None
+        if background and ctx.options.get("parallel", True):
+            # The mesh stages are independent of the others and heavy: run them in a second
+            # process on the second core while this one runs the rest (issue 7: ≤ 5 s).
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+
+            pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
+            future = pool.submit(_run_in_child, ctx.robot, ctx.out, ctx.options, background)
+        elif background:
+            foreground = list(STAGES)
+        try:
+            for name, fn in foreground:
+                t0 = time.perf_counter()
+                files = fn(ctx)
+                record(name, time.perf_counter() - t0, files)
+            if future is not None:
+                child_results, child_stages = future.result()
+                ctx.results.update(child_results)
+                for name, dt, names in child_stages:
+                    record(name, dt, [tmp / n for n in names])
+        finally:
+            if pool is not None:
+                pool.shutdown(wait=True, cancel_futures=True)
+        for name, fn in FINAL_STAGES:
             t0 = time.perf_counter()
             files = fn(ctx)
-            dt = time.perf_counter() - t0
-            stages.append({"stage": name, "seconds": round(dt, 4), "files": sorted(f.name for f in files)})
-            if progress is not None:
-                progress(name, dt)
+            record(name, time.perf_counter() - t0, files)
+        order = {n: k for k, (n, _) in enumerate(STAGES + FINAL_STAGES)}
+        stages.sort(key=lambda s: order.get(s["stage"], len(order)))
         files = sorted(p for p in tmp.rglob("*") if p.is_file())
         manifest = {
             "catr_fab_version": __version__,

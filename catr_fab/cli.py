@@ -263,7 +263,7 @@ def _cmd_inspect(args) -> int:
             raise InputError(f"--tube {name!r}: not a tube of design {robot.name!r} (one of {names})") from None
         reference = tube_reference(segment, which)
     slits = "all" if args.all_slits else "ends"
-    result = inspect_mesh(V, F, reference, slits=slits)
+    result = inspect_mesh(V, F, reference, slits=slits, manifold3d=True)
     result = {"mesh": str(args.mesh), **result}
     if args.json:
         _emit_json(result)
@@ -406,7 +406,8 @@ def _parser() -> argparse.ArgumentParser:
     design_arg(sp)
     sp.add_argument("-o", "--output", metavar="DIR", help="output folder (default outputs/<name>/)")
     sp.add_argument("--chord", type=float, default=None, metavar="MM",
-                    help="mesh resolution: maximum chord error of the facets, mm (default 1.5e-5)")
+                    help="mesh resolution: maximum chord error of the facets, mm (default: a 1° angular "
+                         "step on every tube, i.e. 15-32 nm on the paper's tubes)")
     sp.add_argument("--quiet", action="store_true", help="no progress display")
     sp.add_argument("--json", action="store_true", help="print a JSON summary")
     sp.set_defaults(func=_cmd_build)
@@ -437,8 +438,9 @@ def _parser() -> argparse.ArgumentParser:
     sp.add_argument("--format", default="stl,3mf,glb", metavar="LIST",
                     help="comma-separated: stl,3mf,glb (default all three)")
     sp.add_argument("--chord", type=float, default=None, metavar="MM",
-                    help="maximum chord error of the facets on the outer surface, mm (default 1.5e-5, fine "
-                         "enough for the 2e-4 inspection check)")
+                    help="maximum chord error of the facets on the outer surface, mm (default: a 1° angular "
+                         "step on every tube, 15-32 nm on the paper's tubes, fine enough for the 2e-4 "
+                         "inspection check)")
     sp.add_argument("--json", action="store_true", help="print a JSON summary")
     sp.set_defaults(func=_cmd_mesh)
 

@@ -1,30 +1,54 @@
-"""Inspection of a closed tube mesh, against the analytic integrals when the design is known.
+r"""Inspection of a closed tube mesh, against the analytic integrals when the design is known.
 
 Issue 4; SPEC §2 (the integrals), §8 (the ``inspect`` JSON keys).  Works on any triangle mesh
 (vertices + faces, e.g. read from a file another tool wrote); the tube frame is assumed: axis
 ``z`` through ``x = y = 0``, base end at ``z = 0`` (the frame :mod:`catr_fab.mesh` writes).
+Everything is measured on the vertex and face arrays alone, in numpy (no knowledge of how the
+mesh was built); ``manifold3d=True`` adds manifold3d's own acceptance, genus and volume as a
+second opinion (the ``inspect`` command does; ≈ 1 s per 850k triangles, so the build does not).
 
 Measured
 --------
-* ``watertight``: every edge is shared by exactly two faces of opposite orientation (a closed,
-  consistently oriented surface) and manifold3d accepts the mesh.
+* ``watertight``: finite vertices, and every edge shared by exactly two faces that traverse it
+  in opposite directions (a closed, consistently oriented 2-manifold surface; with
+  ``manifold3d=True`` manifold3d must accept the mesh too).
 * ``genus``: ``(2 - χ)/2`` per connected component from the Euler characteristic
   ``χ = V - E + F``, summed; a tube with ``N`` through-slits has ``1 + N``.
-* ``volume``: manifold3d's (divergence theorem) volume.
+* ``volume``: divergence theorem, ``Σ a·(b × c)/6`` over the faces (about the bounding-box
+  centre, which keeps the sum free of cancellation).
 * ``sections.spine`` — the **through-slit section** of a slit: the material that joins the two
-  sides of the slit, i.e. the intersection of the mesh's planar sections over the slit's axial
-  band.  A single slice is not enough: a dovetail slit's mid-plane crosses its flanks and leaves
-  tenon pieces (LIBRARY-NOTES).  Between two consecutive vertex heights every section vertex
-  moves linearly, so the removed region is extreme at vertex heights; the sections are taken at
-  every distinct vertex height inside the band and intersected (manifold3d ``CrossSection``).
-  Its moments (Green's theorem, :func:`catr_fab.sections.polygon_moments`) are expressed in the
-  spine's frame: ``neutral_offset`` = distance of the centroid from the axis, ``I_bend`` = second
-  moment about the centroid along the radial direction through it, ``I_lateral`` = along the
-  tangential direction (= ``∫ y² dA`` about the tube axis of SPEC §2 when the spine is centred
-  on a radius).
+  sides of the slit, i.e. the intersection ``∩ S(z)`` of the mesh's planar sections over the
+  slit's axial band ``z0 < z < z1``.  A single slice is not enough: a dovetail slit's
+  mid-plane crosses its flanks and leaves tenon pieces (LIBRARY-NOTES).  It is computed
+  exactly, without sampling heights, from
+
+      ∩_{z0<z<z1} S(z)  =  S(z_ref)  \  π(∂M ∩ {z0 < z < z1})     (up to sets of zero area),
+
+  where ``S(z_ref)`` is the section at any height inside the band and ``π`` the projection on
+  the ``xy`` plane of the part of every mesh face inside the band.  Proof: a point ``x`` of
+  ``S(z_ref)`` belongs to every section of the band unless the vertical segment
+  ``{x} × (z0, z1)`` leaves the solid somewhere, and it can only do so through the boundary
+  ``∂M``, i.e. through a face whose projection contains ``x``; conversely a face crossed in the
+  band has solid on one side and void on the other, so some section of the band misses the
+  points just beside it.  Vertical faces project to segments (no area) and are skipped; a face
+  is clipped to the slab before it is projected (a convex polygon of 3–5 corners).  The union
+  of the projections and the difference are Clipper2 booleans (manifold3d ``CrossSection``) on
+  coordinates scaled by a power of two to ≈ 1e6, so that Clipper's fixed 1e-8 grid does not
+  move the spine's centroid (it did by 8 nm unscaled, 1e-5 of ``I_bend``).  An earlier version
+  intersected the sections at every vertex height in the band; that is only an upper bound in
+  general (between two vertex heights a section's vertices move linearly, but a point can
+  leave and re-enter the section, e.g. in a twisted prism), and it cost 300+ slices per slit.
+  The moments (Green's theorem, :func:`catr_fab.sections.polygon_moments`) are expressed in
+  the spine's frame: ``neutral_offset`` = distance of the centroid from the axis, ``I_bend`` =
+  second moment about the centroid along the radial direction through it, ``I_lateral`` =
+  along the tangential direction (= ``∫ y² dA`` about the tube axis of SPEC §2 when the spine
+  is centred on a radius).
 * ``sections.annulus.I``: a slice through the rigid base (tip land when there is no base; the
   mesh's mid-height without a design), ``I = (∫x̄² + ∫ȳ²)/2`` about its centroid (half the polar
-  moment, which a faceted annulus shares between both axes).
+  moment, which a faceted annulus shares between both axes).  Slices are taken at heights
+  where no vertex lies (a height on a vertex is moved up by ≤ 1e-9 of the mesh height), so
+  every face crossing the plane contributes one segment and the segments chain into rings
+  through the edges they cross.
 
 Analytic (with a design): SPEC §2 spine integrals; ``π/4 (R_o⁴ - R_i⁴)``; volume = annulus ×
 length minus ``N`` slit volumes, each ``A/R_o · (R_o² - R_i²)/2`` for the region's exact area
@@ -48,6 +72,8 @@ __all__ = [
     "TubeReference",
     "tube_reference",
     "topology",
+    "mesh_volume",
+    "section_rings",
     "through_slit_section",
     "slice_moments",
     "inspect_mesh",
@@ -125,8 +151,12 @@ def topology(vertices: np.ndarray, faces: np.ndarray) -> dict:
     Returns ``{"closed", "oriented", "components", "euler", "genus"}``: ``closed`` — every
     undirected edge has exactly two faces; ``oriented`` — they traverse it in opposite
     directions; ``genus`` — ``Σ (2 - χ_c)/2`` over connected components (``None`` unless closed).
+
+    One sort decides the common case: with the key ``2 (lo·n + hi) + [a > b]`` of each directed
+    edge ``a → b`` (``lo, hi`` its sorted ends), a closed oriented mesh sorts into pairs
+    ``(2k, 2k + 1)`` with every undirected edge ``k`` exactly once.
     """
-    from scipy.sparse import coo_matrix, csr_matrix
+    from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import connected_components
 
     F = np.asarray(faces, dtype=np.int64)
@@ -135,28 +165,33 @@ def topology(vertices: np.ndarray, faces: np.ndarray) -> dict:
     n = int(F.max()) + 1
     used = np.bincount(F.reshape(-1), minlength=n) > 0
     a = F.reshape(-1)
-    b = F[:, [1, 2, 0]].reshape(-1)
-    directed = np.sort(a * n + b)
-    reverse = np.sort(b * n + a)
-    oriented = bool(np.all(directed[1:] > directed[:-1]) and np.array_equal(directed, reverse))
+    b = np.empty_like(F)                   # the next corner of each face: edges a → b
+    b[:, :2] = F[:, 1:]
+    b[:, 2] = F[:, 0]
+    b = b.reshape(-1)
+    key = np.minimum(a, b)
+    key *= n
+    key += np.maximum(a, b)
+    key <<= 1
+    key += a > b
+    key.sort()
+    e0, e1 = key[0::2], key[1::2]
+    oriented = bool(len(key) % 2 == 0 and not np.any(e0 & 1) and np.array_equal(e1, e0 + 1)
+                    and np.all(e0[1:] > e1[:-1]))
     if oriented:            # each directed edge once and its reverse once: two faces per edge
         closed = True
-        n_edges = len(a) // 2
+        und = e0 >> 1
     else:
-        und = np.unique(np.minimum(a, b) * n + np.maximum(a, b), return_counts=True)[1]
-        closed = bool(np.all(und == 2))
-        n_edges = len(und)
-    if oriented:
-        # The sorted directed keys a·n + b already are a CSR adjacency (rows a, sorted columns
-        # b); an oriented closed mesh holds every edge both ways, so its strong components are
-        # its components.  This skips scipy's COO → CSR copies, the larger part of the cost.
-        rows = directed // n
-        indptr = np.searchsorted(rows, np.arange(n + 1))
-        g = csr_matrix((np.ones(len(directed), dtype=np.int8), directed % n, indptr), shape=(n, n))
-        ncomp, label = connected_components(g, directed=True, connection="strong")
-    else:
-        g = coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), shape=(n, n)).tocsr()
-        ncomp, label = connected_components(g, directed=False)
+        und, counts = np.unique(key >> 1, return_counts=True)
+        closed = bool(np.all(counts == 2))
+    n_edges = len(und)
+    # Components of the vertex graph (faces share their vertices' components).  The sorted
+    # undirected keys lo·n + hi already are a CSR adjacency (rows lo, sorted columns hi).
+    rows = und // n
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
+    g = csr_matrix((np.ones(len(und), dtype=np.int8), und % n, indptr), shape=(n, n))
+    ncomp, label = connected_components(g, directed=True, connection="weak")
     comp_of_face = label[F[:, 0]]
     comps = np.unique(comp_of_face)
     euler = int(used.sum() - n_edges + len(F))
@@ -169,16 +204,179 @@ def topology(vertices: np.ndarray, faces: np.ndarray) -> dict:
     return {"closed": closed, "oriented": oriented, "components": int(len(comps)), "euler": euler, "genus": genus}
 
 
-# ------------------------------------------------------------------------------ sections
+# ------------------------------------------------------------------------------ measures
 
 
-def _manifold(vertices, faces):
-    import manifold3d
+def mesh_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """Enclosed volume (mm³) of a closed, outward-oriented mesh by the divergence theorem.
 
-    # Mesh64 needs writable C-contiguous arrays (LIBRARY-NOTES): always pass copies.
-    mesh = manifold3d.Mesh64(vert_properties=np.array(vertices, dtype=np.float64, order="C"),
-                             tri_verts=np.array(faces, dtype=np.uint64, order="C"))
-    return manifold3d.Manifold(mesh)
+    ``Σ a·(b × c)/6`` over the faces, with the corners taken about the bounding-box centre
+    (the sum does not depend on the origin for a closed mesh, and a near origin keeps each term
+    small).  Meaningless for an open mesh.
+    """
+    V = np.asarray(vertices, dtype=np.float64)
+    F = np.asarray(faces, dtype=np.int64)
+    if len(F) == 0:
+        return 0.0
+    o = (V.min(axis=0) + V.max(axis=0)) / 2.0
+    X, Y, Z = (np.ascontiguousarray(V[:, k] - o[k]) for k in range(3))
+    i, j, k = F[:, 0], F[:, 1], F[:, 2]
+    xj, yj, zj, xk, yk, zk = X[j], Y[j], Z[j], X[k], Y[k], Z[k]
+    det = X[i] * (yj * zk - zj * yk) + Y[i] * (zj * xk - xj * zk) + Z[i] * (xj * yk - yj * xk)
+    return float(det.sum() / 6.0)
+
+
+@dataclass(frozen=True)
+class _Indexed:
+    """A mesh with its per-face corner heights, computed once for all slices of one inspection."""
+
+    V: np.ndarray
+    F: np.ndarray
+    Fz: np.ndarray       # (m, 3) corner heights
+    zmin: np.ndarray     # (m,)
+    zmax: np.ndarray     # (m,)
+
+    @classmethod
+    def of(cls, vertices, faces) -> "_Indexed":
+        V = np.asarray(vertices, dtype=np.float64)
+        F = np.asarray(faces, dtype=np.int64)
+        Fz = V[:, 2][F]
+        a, b, c = Fz[:, 0], Fz[:, 1], Fz[:, 2]     # (elementwise: far faster than .min(axis=1))
+        return cls(V, F, Fz, np.minimum(np.minimum(a, b), c), np.maximum(np.maximum(a, b), c))
+
+
+def _generic_height(heights: np.ndarray, z: float, span: float) -> float:
+    """``z`` itself when no vertex lies there, else ``z`` moved up by ≤ 1e-9 ``span``."""
+    if not np.any(heights == z):
+        return float(z)
+    above = heights[heights > z]
+    below = heights[heights < z]
+    step = 1e-9 * max(span, 1e-300)
+    if len(above):
+        return float(z + min(step, (above.min() - z) / 2.0))
+    return float(z - min(step, (z - below.max()) / 2.0)) if len(below) else float(z)
+
+
+def section_rings(vertices: np.ndarray, faces: np.ndarray, z: float, *, face_z: np.ndarray | None = None) -> list:
+    """Rings of the planar section at height ``z`` of a closed oriented mesh (mm).
+
+    ``z`` must not be the height of a vertex of a face that crosses it (callers pick such
+    heights).  Every face with corners on both sides contributes one segment, from its edge
+    that goes down through the plane to the one that goes up (this orientation puts the
+    solid on the left for outward normals: outer boundaries counter-clockwise, holes
+    clockwise, as :func:`catr_fab.sections.polygon_moments` wants); a crossing point is computed
+    once per undirected edge, so neighbouring faces share it bitwise, and the segments chain
+    through the edges they share.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float, mm.  faces : (m, 3) int — may be any subset of a closed mesh's
+        faces that contains every face crossing ``z``.
+    face_z : (m, 3) float, optional — ``vertices[faces, 2]`` when already at hand.
+
+    Returns
+    -------
+    list of (k, 2) float arrays, mm, in the order the chaining finds them (deterministic).
+
+    Raises
+    ------
+    GeometryError
+        When the segments do not close into rings (the mesh is not closed around ``z``).
+    """
+    V = np.asarray(vertices, dtype=np.float64)
+    F = np.asarray(faces, dtype=np.int64)
+    Fz = V[:, 2][F] if face_z is None else face_z
+    above = Fz > z
+    cnt = above.sum(axis=1)
+    sel = np.nonzero((cnt == 1) | (cnt == 2))[0]
+    if len(sel) == 0:
+        return []
+    T, A = F[sel], above[sel]
+    Tn, An = T[:, [1, 2, 0]], A[:, [1, 2, 0]]
+    r = np.arange(len(sel))
+    kd = np.argmax(A & ~An, axis=1)          # edge i → i+1 going down through the plane
+    ku = np.argmax(~A & An, axis=1)          # ... going up
+    n = len(V)
+    da, db = T[r, kd], Tn[r, kd]
+    ua, ub = T[r, ku], Tn[r, ku]
+    dlo, dhi = np.minimum(da, db), np.maximum(da, db)
+    dkey = dlo * n + dhi
+    ukey = np.minimum(ua, ub) * n + np.maximum(ua, ub)
+    order = np.argsort(dkey, kind="stable")
+    pos = np.minimum(np.searchsorted(dkey[order], ukey), len(order) - 1)
+    nxt = order[pos]
+    if not np.array_equal(dkey[nxt], ukey):
+        raise GeometryError(f"the section at z = {z:.9g} mm does not close (the mesh is open there)")
+    zl, zh = V[dlo, 2], V[dhi, 2]
+    t = (z - zl) / (zh - zl)
+    P = V[dlo, :2] + t[:, None] * (V[dhi, :2] - V[dlo, :2])
+    seen = np.zeros(len(sel), dtype=bool)
+    nxt_l = nxt.tolist()
+    rings = []
+    for s in range(len(sel)):
+        if seen[s]:
+            continue
+        idx = []
+        i = s
+        while not seen[i]:
+            seen[i] = True
+            idx.append(i)
+            i = nxt_l[i]
+        rings.append(P[idx])
+    return rings
+
+
+def _clipped_projections(V: np.ndarray, F: np.ndarray, z0: float, z1: float) -> list:
+    """``xy`` projections (counter-clockwise convex polygons) of the faces' parts in ``z0 ≤ z ≤ z1``.
+
+    Faces whose projection has no area (vertical faces) are left out.  The clipped part of a
+    triangle is convex and its corners are the triangle's corners inside the slab plus the
+    crossings of its edges with the two planes; a non-vertical face projects one-to-one, so
+    sorting those corners by angle about their mean gives the projected polygon.  Crossing
+    points are computed from each edge's lower-index end, so faces sharing an edge share them.
+    """
+    P = V[F]
+    d1 = P[:, 1, :2] - P[:, 0, :2]
+    d2 = P[:, 2, :2] - P[:, 0, :2]
+    keep = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) != 0.0
+    F, P = F[keep], P[keep]
+    if len(F) == 0:
+        return []
+    Tz = P[:, :, 2]
+    cands = [P[:, :, :2]]
+    valid = [(Tz >= z0) & (Tz <= z1)]
+    r = np.arange(len(F))
+    for i, j in ((0, 1), (1, 2), (2, 0)):
+        first = F[:, i] < F[:, j]
+        ia = np.where(first, i, j)
+        ib = np.where(first, j, i)
+        Pa, Pb = P[r, ia], P[r, ib]
+        za, zb = Pa[:, 2], Pb[:, 2]
+        for h in (z0, z1):
+            cross = (za - h) * (zb - h) < 0
+            t = np.where(cross, (h - za) / np.where(cross, zb - za, 1.0), 0.0)
+            cands.append((Pa[:, :2] + t[:, None] * (Pb[:, :2] - Pa[:, :2]))[:, None, :])
+            valid.append(cross[:, None])
+    C = np.concatenate(cands, axis=1)              # (m, 9, 2)
+    ok = np.concatenate(valid, axis=1)             # (m, 9)
+    cnt = ok.sum(axis=1)
+    mean = (C * ok[:, :, None]).sum(axis=1) / np.maximum(cnt, 1)[:, None]
+    ang = np.arctan2(C[:, :, 1] - mean[:, None, 1], C[:, :, 0] - mean[:, None, 0])
+    ang = np.where(ok, ang, np.inf)
+    C = np.take_along_axis(C, np.argsort(ang, axis=1, kind="stable")[:, :, None], axis=1)
+    out = []
+    for k in (3, 4, 5):
+        rows = cnt == k
+        if np.any(rows):
+            out.extend(C[rows, :k])
+    return out
+
+
+def _clipper_scale(arrays) -> float:
+    """Power of two that brings coordinates to ≈ 1e6 (Clipper2 rounds to a fixed 1e-8 grid and
+    holds int64 coordinates: ≈ 1e14 grid units stay far inside its range)."""
+    m = max((float(np.abs(a).max()) for a in arrays if len(a)), default=1.0)
+    return 2.0 ** math.floor(math.log2(1e6 / m)) if m > 0 else 1.0
 
 
 def _frame_moments(rings) -> dict:
@@ -192,33 +390,82 @@ def _frame_moments(rings) -> dict:
             "centroid": [cx, cy]}
 
 
-def through_slit_section(man, vertices: np.ndarray, band: tuple[float, float]) -> tuple[dict, int]:
-    """Moments of the intersection of all planar sections over ``band`` (see module doc).
+def through_slit_section(vertices: np.ndarray, faces: np.ndarray, band: tuple[float, float], *,
+                         _index: _Indexed | None = None) -> tuple[dict, dict]:
+    """Moments of the intersection of all planar sections over ``band`` (see the module doc).
 
-    Returns ``(moments, levels)`` with the SPEC §8 spine keys and the number of slices taken.
+    Parameters
+    ----------
+    vertices : (n, 3) float, mm.  faces : (m, 3) int — a closed, oriented mesh.
+    band : (z0, z1), mm — the slit's axial extent.
+
+    Returns
+    -------
+    (moments, info) — the SPEC §8 spine keys (+ ``centroid``); ``info`` = ``{"z_ref",
+    "faces_projected"}``.
+
+    Raises
+    ------
+    GeometryError
+        When nothing connects the two sides (the tube is cut through) or no face lies in the band.
     """
     import manifold3d
 
-    z0, z1 = band
-    z = vertices[:, 2]
-    levels = np.unique(z[(z >= z0) & (z <= z1)])
-    if len(levels) == 0:
-        levels = np.array([(z0 + z1) / 2.0])
-    sections = [man.slice(float(h)) for h in levels]
-    inter = manifold3d.CrossSection.batch_boolean(sections, manifold3d.OpType.Intersect)
-    if inter.is_empty():
+    X = _index if _index is not None else _Indexed.of(vertices, faces)
+    z0, z1 = float(band[0]), float(band[1])
+    sel = np.nonzero((X.zmax > z0) & (X.zmin < z1))[0]
+    if len(sel) == 0 or not z1 > z0:
+        raise GeometryError(f"no mesh face lies in the band z = {z0:.6g}..{z1:.6g} mm")
+    Fb, Fzb = X.F[sel], X.Fz[sel]
+    # S(z_ref) at the middle of the widest gap between the vertex heights inside the band.
+    h = np.unique(Fzb)
+    grid = np.concatenate([[z0], h[(h > z0) & (h < z1)], [z1]])
+    g = int(np.argmax(np.diff(grid)))
+    z_ref = float((grid[g] + grid[g + 1]) / 2.0)
+    rings = section_rings(X.V, Fb, z_ref, face_z=Fzb)
+    shadows = _clipped_projections(X.V, Fb, z0, z1)
+    s = _clipper_scale(rings)
+    section = manifold3d.CrossSection([np.ascontiguousarray(r * s) for r in rings], manifold3d.FillRule.Positive)
+    if shadows:
+        shadow = manifold3d.CrossSection([np.ascontiguousarray(p * s) for p in shadows], manifold3d.FillRule.Positive)
+        section = section - shadow
+    if section.is_empty():
         raise GeometryError(f"nothing connects the two sides of the slit in z = {z0:.6g}..{z1:.6g} mm: "
                             "the tube is cut through")
-    return _frame_moments(inter.to_polygons()), int(len(levels))
+    polys = [np.asarray(p, dtype=float) / s for p in section.to_polygons()]
+    return _frame_moments(polys), {"z_ref": z_ref, "faces_projected": int(len(shadows))}
 
 
-def slice_moments(man, z: float) -> dict:
-    """Area and ``I = J/2`` (half the polar moment about the centroid) of the slice at ``z``."""
-    cs = man.slice(float(z))
-    if cs.is_empty():
+def slice_moments(vertices: np.ndarray, faces: np.ndarray, z: float, *, _index: _Indexed | None = None) -> dict:
+    """Area and ``I = J/2`` (half the polar moment about the centroid) of the slice at ``z``.
+
+    A height on a vertex is moved up by at most 1e-9 of the mesh height (the section is
+    continuous in ``z`` away from horizontal faces); the height used is returned as ``z``.
+    """
+    X = _index if _index is not None else _Indexed.of(vertices, faces)
+    span = float(X.V[:, 2].max() - X.V[:, 2].min()) if len(X.V) else 1.0
+    sel = np.nonzero((X.zmax >= z) & (X.zmin <= z))[0]
+    zg = _generic_height(X.Fz[sel], float(z), span)
+    sel = np.nonzero((X.zmax > zg) & (X.zmin < zg))[0]
+    rings = section_rings(X.V, X.F[sel], zg, face_z=X.Fz[sel])
+    if not rings:
         raise GeometryError(f"the mesh has no material at z = {z:.6g} mm")
-    pm = polygon_moments(cs.to_polygons())
-    return {"area": pm.area, "I": (pm.I_xx + pm.I_yy) / 2.0, "I_x": pm.I_yy, "I_y": pm.I_xx}
+    pm = polygon_moments(rings)
+    return {"z": zg, "area": pm.area, "I": (pm.I_xx + pm.I_yy) / 2.0, "I_x": pm.I_yy, "I_y": pm.I_xx}
+
+
+def _manifold3d_opinion(V: np.ndarray, F: np.ndarray) -> dict:
+    """manifold3d's acceptance, genus and volume of the mesh (an independent second opinion)."""
+    import manifold3d
+
+    # Mesh64 needs writable C-contiguous arrays (LIBRARY-NOTES): always pass copies.
+    mesh = manifold3d.Mesh64(vert_properties=np.array(V, dtype=np.float64, order="C"),
+                             tri_verts=np.array(F, dtype=np.uint64, order="C"))
+    man = manifold3d.Manifold(mesh)
+    st = man.status()
+    ok = st == manifold3d.Error.NoError
+    return {"status": str(st).split(".")[-1], "ok": bool(ok), "genus": int(man.genus()) if ok else None,
+            "volume": float(man.volume()) if ok else None}
 
 
 def _rel(measured, analytic):
@@ -226,17 +473,21 @@ def _rel(measured, analytic):
 
 
 def inspect_mesh(vertices: np.ndarray, faces: np.ndarray, reference: TubeReference | None = None, *,
-                 slits="ends", rtol: float = tolerances.MESH_CHECK_REL) -> dict:
+                 slits="ends", rtol: float = tolerances.MESH_CHECK_REL, manifold3d: bool = False,
+                 topology_result: dict | None = None) -> dict:
     """Inspect a closed tube mesh; compare with ``reference`` when given (SPEC §8 ``inspect``).
 
     Parameters
     ----------
     vertices : (n, 3) float, mm.  faces : (m, 3) int.
     reference : TubeReference or None.
-    slits : ``"ends"`` (first, middle, last slit), ``"all"`` or a sequence of slit indices whose
+    slits : ``"ends"`` (first, middle, last slit), ``"middle"``, ``"all"`` or a sequence of slit indices whose
         through-slit sections are measured; the reported spine values are those of the slit
         with the largest relative error.
     rtol : relative tolerance of the comparison (default 2e-4, issue 4).
+    manifold3d : also require manifold3d to accept the mesh and record its genus and volume.
+    topology_result : :func:`topology` of these very arrays when already computed (the mesh
+        builder validates with it), to avoid doing it twice.
 
     Returns
     -------
@@ -245,23 +496,17 @@ def inspect_mesh(vertices: np.ndarray, faces: np.ndarray, reference: TubeReferen
     """
     V = np.asarray(vertices, dtype=float)
     F = np.asarray(faces, dtype=np.int64)
-    topo = topology(V, F)
-    man = None
-    status = "not closed"
-    if topo["closed"] and topo["oriented"]:
-        import manifold3d
-
-        man = _manifold(V, F)
-        st = man.status()
-        status = str(st).split(".")[-1]
-        if st != manifold3d.Error.NoError:
-            man = None
-    watertight = bool(topo["closed"] and topo["oriented"] and man is not None)
-    if man is not None:
-        volume = float(man.volume())
-    else:  # divergence theorem on whatever is there (meaningless when not closed)
-        a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-        volume = float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+    topo = topology(V, F) if topology_result is None else topology_result
+    finite = bool(np.all(np.isfinite(V)))
+    watertight = bool(topo["closed"] and topo["oriented"] and finite)
+    details = {"vertices": int(len(V)), "triangles": int(len(F)), "components": topo["components"],
+               "closed": topo["closed"], "oriented": topo["oriented"], "finite": finite,
+               "frame": "tube axis z through x = y = 0, base end at z = 0, mm"}
+    if manifold3d and watertight:
+        opinion = _manifold3d_opinion(V, F)
+        details["manifold3d"] = opinion
+        watertight = opinion["ok"]
+    volume = mesh_volume(V, F)   # divergence theorem (meaningless when not closed)
     out = {
         "watertight": watertight,
         "genus": topo["genus"],
@@ -271,17 +516,16 @@ def inspect_mesh(vertices: np.ndarray, faces: np.ndarray, reference: TubeReferen
         "relative_error": None,
         "passed": None,
         "tolerance": rtol,
-        "details": {"vertices": int(len(V)), "triangles": int(len(F)), "components": topo["components"],
-                    "closed": topo["closed"], "oriented": topo["oriented"], "manifold3d_status": status,
-                    "frame": "tube axis z through x = y = 0, base end at z = 0, mm"},
+        "details": details,
     }
-    if man is None:
+    if not watertight:
         return out
+    X = _Indexed.of(V, F)
     zmin, zmax = float(V[:, 2].min()), float(V[:, 2].max())
     rigid_z = reference.rigid_z if reference is not None else (zmin + zmax) / 2.0
-    ann = slice_moments(man, rigid_z)
+    ann = slice_moments(V, F, rigid_z, _index=X)
     out["sections"]["annulus"] = {"I": ann["I"]}
-    out["details"]["annulus_slice"] = {"z": rigid_z, "area": ann["area"], "I_x": ann["I_x"], "I_y": ann["I_y"]}
+    details["annulus_slice"] = {"z": ann["z"], "area": ann["area"], "I_x": ann["I_x"], "I_y": ann["I_y"]}
     if reference is None:
         return out
 
@@ -289,6 +533,8 @@ def inspect_mesh(vertices: np.ndarray, faces: np.ndarray, reference: TubeReferen
     N = reference.N
     if slits == "ends":
         ks = sorted({0, N // 2, N - 1}) if N > 0 else []
+    elif slits == "middle":
+        ks = [N // 2] if N > 0 else []
     elif slits == "all":
         ks = list(range(N))
     else:
@@ -300,9 +546,9 @@ def inspect_mesh(vertices: np.ndarray, faces: np.ndarray, reference: TubeReferen
     worst = None
     per_slit = []
     for k in ks:
-        mom, levels = through_slit_section(man, V, reference.bands[k])
+        mom, info = through_slit_section(V, F, reference.bands[k], _index=X)
         err = {key: _rel(mom[key], spine_an[key]) for key in spine_an}
-        per_slit.append({"slit": k, "band": list(reference.bands[k]), "slices": levels, **mom})
+        per_slit.append({"slit": k, "band": list(reference.bands[k]), **info, **mom})
         score = max(abs(e) for e in err.values())
         if worst is None or score > worst[0]:
             worst = (score, k, mom, err)
@@ -314,8 +560,8 @@ def inspect_mesh(vertices: np.ndarray, faces: np.ndarray, reference: TubeReferen
     if worst is not None:
         out["sections"]["spine"] = worst[2]
         rel["sections"]["spine"] = worst[3]
-        out["details"]["spine_slit"] = worst[1]
-    out["details"]["slits"] = per_slit
+        details["spine_slit"] = worst[1]
+    details["slits"] = per_slit
     rel["sections"]["annulus"] = {"I": _rel(ann["I"], analytic["sections"]["annulus"]["I"])}
     out["analytic"] = analytic
     out["relative_error"] = rel
@@ -328,24 +574,27 @@ def inspect_mesh(vertices: np.ndarray, faces: np.ndarray, reference: TubeReferen
     return out
 
 
-def inspect_tube(segment, which: str, chord: float | None = None) -> dict:
+def inspect_tube(segment, which: str, chord: float | None = None, *, slits="ends") -> dict:
     """Mesh a design tube (:func:`catr_fab.mesh.tube_mesh`) and inspect it against its design.
 
-    Deterministic, so memoised for the last few tubes (a fresh copy is returned each time).
+    ``chord`` as :func:`catr_fab.mesh.tube_mesh` takes it (``None``: the default resolution).
+    The builder's own topology check (the same :func:`topology`, on the same read-only arrays)
+    is reused.  Deterministic, so memoised for the last few tubes (a fresh copy is returned).
     """
     import copy
 
-    from .mesh import DEFAULT_CHORD
-
-    return copy.deepcopy(_inspect_tube_cached(segment, which, float(DEFAULT_CHORD if chord is None else chord)))
+    key_slits = slits if isinstance(slits, str) else tuple(int(k) for k in slits)
+    return copy.deepcopy(_inspect_tube_cached(segment, which, None if chord is None else float(chord), key_slits))
 
 
 @functools.lru_cache(maxsize=8)
-def _inspect_tube_cached(segment, which: str, chord: float) -> dict:
+def _inspect_tube_cached(segment, which: str, chord: float | None, slits) -> dict:
     from .mesh import tube_mesh
 
     m = tube_mesh(segment, which, chord=chord)
-    res = inspect_mesh(m.vertices, m.faces, tube_reference(segment, which))
+    res = inspect_mesh(m.vertices, m.faces, tube_reference(segment, which), slits=slits,
+                       topology_result=m.info.get("topology"))
     res["mesh"] = {"triangles": m.n_triangles, "vertices": int(len(m.vertices)),
-                   "segments_per_turn": m.segments_per_turn, "chord": m.chord}
+                   "segments_per_turn": m.segments_per_turn, "chord": m.chord,
+                   "angular_step": m.info["angular_step_max"]}
     return res

@@ -11,7 +11,11 @@ single 60-slit tube at 256 segments per turn).
   ``u = const``.  The spine edges (the extreme ``u`` of the slit region) are column lines, so the
   uncut spine's corners are mesh vertices; each arc between them is divided evenly with an
   angular step ``Δφ`` whose chord deviates from the circle by at most ``chord`` mm on the outer
-  surface: ``Δφ = 2 acos(1 - chord / R_o)``.  This is the resolution parameter.
+  surface: ``Δφ = 2 acos(1 - chord / R_o)``.  This is the resolution parameter.  A design
+  tube's default is the same angular step on every tube, ``Δφ = 1°``
+  (:data:`DEFAULT_ANGULAR_STEP`; chord ``R_o (1 - cos 0.5°)``, 15–32 nm on the paper's tubes):
+  the relative errors of everything inspected depend on ``Δφ`` alone, so one absolute chord for
+  all tubes (the smallest tube's) made the largest ≈ 1.5× finer than it needed.
 * All ``N`` slits are congruent (slit ``k`` is slit 0 moved by ``k`` pitches), so the plate is a
   stack of ``N`` identical **cells** of one pitch each.  One cell — a rectangle ``2π R_o ×
   pitch`` minus slit 0 — is split into its columns and triangulated once (shapely +
@@ -23,10 +27,11 @@ single 60-slit tube at 256 segments per turn).
   boundary edge becomes a radial wall quad; the two ends are annulus caps.  The seam
   ``u = 0 ≡ 2π R_o`` lies on the spine centreline, where nothing is cut.
 * The result is checked exactly by edge bookkeeping (closed, consistently oriented, connected,
-  genus ``1 + N`` from the Euler characteristic); ``validate="manifold"`` also hands it to
-  ``manifold3d.Manifold`` (≈ 1 s per 850k triangles, the larger part of the cost otherwise),
-  as :mod:`catr_fab.inspection` always does.  The exported arrays are our own, deterministic
-  ones (not Manifold's reordering).
+  genus ``1 + N`` from the Euler characteristic; the result is kept in ``info["topology"]``
+  so that :func:`catr_fab.inspection.inspect_tube` does not compute it again);
+  ``validate="manifold"`` also hands it to ``manifold3d.Manifold`` (≈ 1 s per 850k triangles,
+  the larger part of the cost otherwise), as ``catr-fab inspect`` does.  The exported arrays
+  are our own, deterministic ones (not Manifold's reordering).
 
 Float32 exports (STL) and near-coincident vertices: slit-outline vertices closer than
 :data:`~catr_fab.tolerances.MESH_SNAP` to a column line are moved onto it, so that no two
@@ -58,6 +63,8 @@ __all__ = [
     "tube_region",
     "robot_meshes",
     "assembly_placement",
+    "default_chord",
+    "DEFAULT_ANGULAR_STEP",
     "DEFAULT_CHORD",
 ]
 
@@ -65,8 +72,12 @@ log = logging.getLogger("catr_fab")
 
 TWO_PI = 2.0 * math.pi
 
-#: Default resolution: maximum chord error (sagitta) of the mesh on the outer surface, mm.
-DEFAULT_CHORD = tolerances.MESH_CHORD
+#: Default resolution of a design tube: the angular step of its facets, rad (1°; see
+#: :data:`catr_fab.tolerances.MESH_ANGULAR_STEP`).  Each tube gets the chord that gives it.
+DEFAULT_ANGULAR_STEP = tolerances.MESH_ANGULAR_STEP
+
+#: Default of :func:`build_tube_mesh` when called without a chord: 1° on R = 0.85 mm, mm.
+DEFAULT_CHORD = 0.85 * (1.0 - math.cos(DEFAULT_ANGULAR_STEP / 2.0))
 
 
 @dataclass(frozen=True)
@@ -460,14 +471,14 @@ def build_tube_mesh(R_o: float, R_i: float, length: float, pattern_start: float,
     V[:n_surf, 2] = uz[:, 1]
     V[n_surf:, 2] = uz[:, 1]
 
-    genus = _validate(V, F, 1 + N, name, validate)
+    genus, topo = _validate(V, F, 1 + N, name, validate)
     return TubeMesh(vertices=V, faces=F, R_o=float(R_o), R_i=float(R_i), length=float(length),
                     pattern_start=float(pattern_start), pitch=float(pitch), N=int(N),
                     region_v=(float(v_min), float(v_max)), chord=float(chord), segments_per_turn=int(M),
                     spine_angle=float(spine_angle), genus=int(genus), name=name,
                     info={"angular_step_max": dphi, "spine_step": _spine_step(cols, R_o, N),
                           "cell_triangles": int(len(T)),
-                          "cell_hole_edges": int(len(hole_edges))})
+                          "cell_hole_edges": int(len(hole_edges)), "topology": topo})
 
 
 def _spine_step(cols: np.ndarray, R_o: float, N: int) -> float:
@@ -477,16 +488,17 @@ def _spine_step(cols: np.ndarray, R_o: float, N: int) -> float:
     return float((cols[1] - cols[0]) / R_o)
 
 
-def _validate(V: np.ndarray, F: np.ndarray, expected_genus: int, name: str, how) -> int:
+def _validate(V: np.ndarray, F: np.ndarray, expected_genus: int, name: str, how) -> tuple[int, dict | None]:
     """Check the mesh is a closed, oriented, connected surface of genus ``1 + N``.
 
-    ``how``: ``True``/``"topology"`` — exact edge bookkeeping in numpy (every directed edge once,
-    its reverse once; genus from the Euler characteristic), ≈ 0.05 s per tube; ``"manifold"`` —
-    additionally build a ``manifold3d.Manifold`` (status, genus), ≈ 1 s per 850k triangles;
-    ``False`` — skip (returns -1).
+    ``how``: ``True``/``"topology"`` — exact edge bookkeeping in numpy
+    (:func:`catr_fab.inspection.topology`: every directed edge once, its reverse once; genus
+    from the Euler characteristic), ≈ 0.1 s per 850k triangles; ``"manifold"`` — additionally
+    build a ``manifold3d.Manifold`` (status, genus), ≈ 1 s per 850k triangles; ``False`` — skip.
+    Returns ``(genus, topology dict)``, ``(-1, None)`` when skipped.
     """
     if how is False:
-        return -1
+        return -1, None
     from .inspection import topology
 
     what = name or "tube"
@@ -506,28 +518,52 @@ def _validate(V: np.ndarray, F: np.ndarray, expected_genus: int, name: str, how)
         genus = int(man.genus())
     if genus != expected_genus:
         raise GeometryError(f"{what}: mesh genus {genus}, expected 1 + N = {expected_genus}")
-    return genus
+    return genus, topo
 
 
 # ------------------------------------------------------------------------ design wrappers
 
 
-def tube_region(tube, length: float, chord: float = DEFAULT_CHORD):
-    """Slit 0's removed region of a design tube (SPEC §4), arcs flattened to ``chord`` mm."""
+def default_chord(R_o: float) -> float:
+    """Chord (sagitta, mm) of the default angular step on a tube of outer radius ``R_o`` (mm).
+
+    ``R_o (1 - cos(Δφ/2))`` with ``Δφ`` = :data:`DEFAULT_ANGULAR_STEP`: 32 nm on the paper's
+    proximal outer tube (R_o = 0.85 mm), 15 nm on its distal inner tube (0.4 mm).
+
+    Examples
+    --------
+    >>> round(angular_step(0.4, default_chord(0.4)) / DEFAULT_ANGULAR_STEP, 12)
+    1.0
+    """
+    return float(R_o) * (1.0 - math.cos(DEFAULT_ANGULAR_STEP / 2.0))
+
+
+def tube_region(tube, length: float, chord: float | None = None):
+    """Slit 0's removed region of a design tube (SPEC §4), arcs flattened to ``chord`` mm.
+
+    ``chord=None``: the tube's default chord (:func:`default_chord`).
+    """
     from . import pattern
 
-    return pattern.slit_region(tube, length, 0, chord=chord)
+    return pattern.slit_region(tube, length, 0, chord=default_chord(tube.R_o) if chord is None else chord)
 
 
-def tube_mesh(segment, which: str, *, chord: float = DEFAULT_CHORD, validate: bool = True) -> TubeMesh:
+def tube_mesh(segment, which: str, *, chord: float | None = None, validate: bool = True) -> TubeMesh:
     """Mesh of one design tube in its segment's frame (SPEC §1: outer spine at φ = 0, inner at π).
 
-    The slit region comes from :func:`catr_fab.pattern.slit_region` with the same chord as the
-    cylinder, so ``chord`` bounds the mesh's deviation from the designed surface everywhere.
-    Meshing is deterministic, so the last few meshes are memoised (the arrays are read-only):
-    a build, its report and repeated builds in one process mesh each tube once.
+    ``chord`` (mm): the maximum chord error (sagitta) of the facets on the outer surface;
+    ``None`` (default): the tube's :func:`default_chord`, i.e. the same angular step
+    :data:`DEFAULT_ANGULAR_STEP` on every tube — the relative errors of the inspected
+    quantities depend on the angular step alone (≈ Δφ²/6 for areas, Δφ²/3 for second
+    moments), so one absolute chord for all tubes would make the largest tube ≈ 2× finer than
+    the smallest needs.  The slit region comes from :func:`catr_fab.pattern.slit_region` with
+    the same chord as the cylinder, so the chord bounds the mesh's deviation from the designed
+    surface everywhere.  Meshing is deterministic, so the last few meshes are memoised (the
+    arrays are read-only): a build, its report and repeated builds in one process mesh each
+    tube once.
     """
-    return _tube_mesh_cached(segment, which, float(chord), validate)
+    c = default_chord(segment.tube(which).R_o) if chord is None else float(chord)
+    return _tube_mesh_cached(segment, which, c, validate)
 
 
 @functools.lru_cache(maxsize=8)
@@ -547,8 +583,9 @@ def _tube_mesh_cached(segment, which: str, chord: float, validate) -> TubeMesh:
     return m
 
 
-def robot_meshes(robot, *, chord: float = DEFAULT_CHORD, validate: bool = True) -> dict[str, TubeMesh]:
-    """Every tube of a design, keyed ``<segment>-<tube>``, proximal outer first."""
+def robot_meshes(robot, *, chord: float | None = None, validate: bool = True) -> dict[str, TubeMesh]:
+    """Every tube of a design, keyed ``<segment>-<tube>``, proximal outer first (``chord`` as
+    :func:`tube_mesh` takes it)."""
     return {f"{seg.name}-{which}": tube_mesh(seg, which, chord=chord, validate=validate)
             for seg, which, _ in robot.tubes()}
 

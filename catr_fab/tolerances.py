@@ -20,7 +20,7 @@ __all__ = [
     "IK_DIRECTION",
     "UNIT_VECTOR",
     "RETRACT_EPS",
-    "MESH_CHORD",
+    "MESH_ANGULAR_STEP",
     "MESH_SNAP",
     "MESH_CHECK_REL",
     "OPTIMISE_MARGIN",
@@ -90,13 +90,14 @@ UNIT_VECTOR = 1e-3
 #: below IK_POSITION.
 RETRACT_EPS = 1e-9
 
-#: Default mesh resolution: maximum chord error (sagitta) on a tube's outer surface, mm
-#: (15 nm; issue 4).  A faceted arc of angular step Δφ = √(8 chord/R) loses ≈ Δφ²/6 of area and
-#: ≈ Δφ²/3 of the spine's second moments, so on the smallest paper tube (R_o = 0.4 mm) this
-#: gives ≈ 1e-4 relative error in I_bend — half the 2e-4 the inspection check allows — and
-#: ≈ 5e-5 on R_o = 0.85 mm.  Far finer than fabrication needs, on purpose: the check must mean
-#: something.
-MESH_CHORD = 1.5e-5
+#: Default mesh resolution: the angular step of a tube's facets, rad (1°; issue 4).  The chord
+#: (sagitta) follows per tube, ``R_o (1 - cos(Δφ/2))``: 32 nm on R_o = 0.85 mm, 15 nm on 0.4 mm.
+#: A faceted arc of angular step Δφ loses ≈ Δφ²/6 of area and ≈ Δφ²/3 of its second moments,
+#: whatever its radius, so this gives ≈ 1.0e-4 relative error in the annulus I and ≈ 5e-5 in the
+#: volume on every tube — half the 2e-4 the inspection check allows.  (It was one chord of 15 nm
+#: for all tubes, set by the smallest: the largest was then 1.5× finer than it needed.)  Far finer
+#: than fabrication needs, on purpose: the check must mean something.
+MESH_ANGULAR_STEP = 0.017453292519943295
 
 #: Slit-outline vertices closer than this to a mesh column line are moved onto it (mm; 20 nm):
 #: it keeps distinct mesh vertices ≥ 20 nm apart, above float32's spacing at 100 mm

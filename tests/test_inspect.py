@@ -144,8 +144,8 @@ def test_files_are_deterministic_and_read_back(fmt, paper_robot, tmp_path):
     assert res["watertight"] and res["genus"] == 1 + seg.inner.slits.N
     ref = inspect_mesh(m.vertices, m.faces, tube_reference(seg, "inner"), slits=[0])
     # float32 files (STL, GLB) move vertices by ≤ 4e-6 mm at z ≈ 70 mm: volume within 1e-6;
-    # 3MF keeps 10 significant digits (≤ 1e-8 mm): within 1e-9
-    tol = 1e-9 if fmt == "3mf" else 1e-6
+    # 3MF keeps 9 decimals (≤ 5e-10 mm, ≈ 5e-9 of the 0.1 mm wall; measured 2e-9): within 1e-8
+    tol = 1e-8 if fmt == "3mf" else 1e-6
     np.testing.assert_allclose(res["volume"], ref["volume"], rtol=tol, atol=0)
 
 
@@ -278,3 +278,99 @@ def test_admesh_an_independent_stl_checker_agrees(paper_robot, tmp_path):
     vol = float(out.split("Volume   :")[1].split()[0])
     # admesh sums the divergence theorem in float32 over 300k facets: ≈ 1e-5 relative off
     np.testing.assert_allclose(vol, inspect_mesh(m.vertices, m.faces)["volume"], rtol=1e-4)
+
+
+# ------------------------------------------------- the measurement methods themselves
+
+
+def _faceted_spine(seg, which, m):
+    """The spine the mesh should leave: the annular sector between the spine-edge columns,
+    vertices on both circles at the mesh's column angles (an independent construction from the
+    design's slit region and the builder's documented column rule)."""
+    from catr_fab.mesh import _columns, angular_step, tube_region
+
+    tube = seg.tube(which)
+    ext = np.asarray(tube_region(tube, seg.length, m.chord).exterior.coords)[:-1]
+    u_a, u_b = ext[:, 0].min(), ext[:, 0].max()
+    C = 2 * math.pi * tube.R_o
+    cols = _columns(u_a, u_b, C, angular_step(tube.R_o, m.chord) * tube.R_o)
+    phi = np.r_[cols[cols >= u_b], cols[cols <= u_a] + C] / tube.R_o + m.spine_angle
+    return np.r_[np.column_stack([tube.R_o * np.cos(phi), tube.R_o * np.sin(phi)]),
+                 np.column_stack([tube.R_i * np.cos(phi[::-1]), tube.R_i * np.sin(phi[::-1])])]
+
+
+def test_through_slit_section_is_exactly_the_faceted_spine(paper_robot):
+    """S(z_ref) minus the shadows of the band's faces is the faceted spine sector, to Clipper's
+    (scaled) grid: 1e-9 relative even for I_bend, which is ~700× smaller than ∫x² dA."""
+    from catr_fab.inspection import _frame_moments, through_slit_section
+
+    seg = paper_robot.segments[0]
+    m = tube_mesh(seg, "inner", chord=4e-4)
+    ref = tube_reference(seg, "inner")
+    got, info = through_slit_section(m.vertices, m.faces, ref.bands[5])
+    assert ref.bands[5][0] < info["z_ref"] < ref.bands[5][1] and info["faces_projected"] > 0
+    exact = _frame_moments([_faceted_spine(seg, "inner", m)])
+    for key in ("area", "neutral_offset", "I_lateral", "I_bend"):
+        np.testing.assert_allclose(got[key], exact[key], rtol=1e-9, atol=0, err_msg=key)
+
+
+def test_a_single_slice_is_not_the_through_slit_section(paper_robot):
+    """The dovetail's mid-plane leaves tenon pieces: the band intersection removes them."""
+    from catr_fab.inspection import section_rings, through_slit_section
+
+    seg = paper_robot.segments[1]
+    m = tube_mesh(seg, "outer", chord=4e-4)
+    band = tube_reference(seg, "outer").bands[3]
+    spine, info = through_slit_section(m.vertices, m.faces, band)
+    one = polygon_moments(section_rings(m.vertices, m.faces, info["z_ref"]))
+    assert one.area > 1.5 * spine["area"]
+
+
+def test_volume_and_genus_agree_with_manifold3d(paper_robot):
+    """Our divergence-theorem volume and Euler genus vs manifold3d's own (a second opinion)."""
+    seg = paper_robot.segments[1]
+    m = tube_mesh(seg, "inner", chord=4e-4)
+    res = inspect_mesh(m.vertices, m.faces, manifold3d=True)
+    op = res["details"]["manifold3d"]
+    assert op["ok"] and op["status"] == "NoError" and res["watertight"]
+    assert op["genus"] == res["genus"] == 1 + seg.inner.slits.N
+    np.testing.assert_allclose(res["volume"], op["volume"], rtol=1e-12)      # round-off only
+
+
+def test_section_rings_of_a_box_with_a_hole():
+    """A square tube (outer 2×2, hole 1×1, height 1): one CCW ring and one CW ring."""
+    import trimesh
+
+    box = trimesh.creation.box((2.0, 2.0, 1.0))
+    hole = trimesh.creation.box((1.0, 1.0, 2.0))
+    import manifold3d
+
+    def man(t):
+        return manifold3d.Manifold(manifold3d.Mesh64(vert_properties=np.array(t.vertices, dtype=float),
+                                                     tri_verts=np.array(t.faces, dtype=np.uint64)))
+    out = (man(box) - man(hole)).to_mesh64()
+    V, F = np.array(out.vert_properties)[:, :3], np.array(out.tri_verts, dtype=np.int64)
+    from catr_fab.inspection import section_rings, slice_moments
+
+    rings = section_rings(V, F, 0.1)
+    m = polygon_moments(rings)
+    np.testing.assert_allclose(m.area, 3.0, rtol=1e-12)
+    np.testing.assert_allclose([m.I_xx, m.I_yy], [(16 - 1) / 12] * 2, rtol=1e-12)
+    # a height on the vertices (z = ±0.5 are the caps) is moved off them, not rejected
+    np.testing.assert_allclose(slice_moments(V, F, 0.0)["area"], 3.0, rtol=1e-12)
+    assert topology(V, F)["genus"] == 1
+
+
+def test_3mf_is_a_plain_zip_with_fixed_point_vertices(paper_robot):
+    import io
+    import re
+    import zipfile
+
+    m = tube_mesh(paper_robot.segments[1], "inner", chord=4e-4)
+    data = mesh_bytes("3mf", m.vertices, m.faces, m.name)
+    with zipfile.ZipFile(io.BytesIO(data)) as z:
+        assert z.testzip() is None
+        assert z.namelist() == ["[Content_Types].xml", "_rels/.rels", "3D/3dmodel.model"]
+        model = z.read("3D/3dmodel.model")
+    xs = np.array(re.findall(rb'<vertex x="([^"]*)"', model), dtype=float)
+    np.testing.assert_allclose(xs, m.vertices[:, 0], rtol=0, atol=5e-10)   # 9 decimals

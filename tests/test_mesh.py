@@ -189,3 +189,20 @@ def test_property_every_dovetail_tube_is_closed_with_genus_one_plus_n(beta, n, h
     assert topo["closed"] and topo["oriented"] and topo["components"] == 1 and topo["genus"] == 1 + N
     np.testing.assert_allclose(m.vertices[:, 2].min(), 0.0, atol=0)
     np.testing.assert_allclose(m.vertices[:, 2].max(), length, atol=0)
+
+
+def test_default_resolution_is_one_angular_step_for_every_tube(paper_robot):
+    """The default chord is per tube, R_o (1 - cos(Δφ/2)) for Δφ = 1°: the same angular step
+    (hence the same relative errors) on every tube, whatever its radius."""
+    from catr_fab.mesh import DEFAULT_ANGULAR_STEP, default_chord
+
+    assert DEFAULT_ANGULAR_STEP == pytest.approx(math.radians(1.0), rel=1e-15)
+    for seg, which, tube in paper_robot.tubes():
+        c = default_chord(tube.R_o)
+        np.testing.assert_allclose(c, tube.R_o * (1 - math.cos(math.radians(0.5))), rtol=1e-12)
+        np.testing.assert_allclose(angular_step(tube.R_o, c), math.radians(1.0), rtol=1e-9)
+    # the columns divide three arcs (two cut-region pieces and the spine), each rounded up
+    m = tube_mesh(paper_robot.segments[1], "inner")
+    assert 360 <= m.segments_per_turn <= 363
+    assert m.info["angular_step_max"] <= math.radians(1.0) * (1 + 1e-12)
+    assert m.info["topology"]["genus"] == m.genus == 1 + paper_robot.segments[1].inner.slits.N

@@ -1,19 +1,23 @@
 """Mesh files: binary STL, 3MF, GLB per tube and the assembly GLB (issue 4; SPEC §8).
 
 Every writer returns ``bytes`` (testable in memory) and is deterministic: the same mesh gives
-the same bytes.
+the same bytes.  All three are packed with numpy here (no per-vertex Python), which also lets
+them run in threads: numpy and zlib release the GIL on large arrays.
 
-* **GLB** (glTF 2.0 binary, float32 positions — the glTF spec allows no other position type)
-  is written by trimesh, whose writer embeds no time or random identifier (checked by the
-  tests: two exports are byte-identical).
-* **STL** (binary, float32) is packed with numpy in trimesh's record layout (trimesh's export
-  is 10× slower on these meshes); the header names the tool and the unit.  trimesh reads it.
-* **3MF** is written here with the standard library: trimesh's 3MF exporter stamps every
+* **STL** (binary, float32) in trimesh's record layout (header, count, then normal + three
+  corners + zero attribute per triangle); the header names the tool and the unit.  trimesh's
+  own export is 10× slower on these meshes.
+* **GLB** (glTF 2.0 binary): one node, mesh and primitive per tube, float32 ``POSITION`` (the
+  glTF spec allows no other position type) with its ``min``/``max``, ``uint32`` indices, a JSON
+  chunk with sorted keys and no time or random identifier.  trimesh reads it back (tests).
+* **3MF** is written with the standard library and numpy: trimesh's 3MF exporter stamps every
   object with a random ``uuid4`` and the zip entries with the current time, and it needs lxml,
   which is not a dependency.  Our archive has fixed entry times (1980-01-01), a fixed entry
-  order, ``unit="millimeter"`` and the vertices at 10 significant digits (≤ 1e-8 mm on a tube
-  shorter than 100 mm, far below the 20 nm minimum vertex spacing; 3× faster to write and
-  a third smaller than full precision).
+  order, ``unit="millimeter"`` and the vertices in fixed point with 9 decimals (1 pm): ≤ 5e-10
+  mm from the double, far below the 20 nm minimum vertex spacing.  The
+  XML rows are formatted in numpy (3-digit lookup tables, dropped characters as NUL removed by
+  ``bytes.translate``), a block of rows at a time, then deflated at level 1 by libdeflate (3.5×
+  zlib's speed, a smaller stream) into a ZIP written here (:func:`_zip`).
 
 Units: millimetres everywhere (3MF says so in the file; STL and GLB have no unit field: the STL
 header says "units mm", glTF's convention is metres, so the GLB's asset ``extras`` record that
@@ -22,10 +26,13 @@ its coordinates are millimetres).
 
 from __future__ import annotations
 
+import functools
 import io
+import json
 import re
 import struct
 import zipfile
+import zlib
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
@@ -33,6 +40,11 @@ import numpy as np
 
 from ..errors import InputError
 from .atomic import write_bytes
+
+try:
+    import deflate as _libdeflate
+except ImportError:  # pragma: no cover - a declared dependency; zlib keeps the writer working
+    _libdeflate = None
 
 __all__ = [
     "FORMATS",
@@ -50,56 +62,138 @@ __all__ = [
 FORMATS = ("stl", "3mf", "glb")
 
 _STL_HEADER = b"catr_fab binary STL, units mm"
+_STL_RECORD = np.dtype([("normal", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")])
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 _3MF_NS = "http://schemas.microsoft.com/3dmanufacturing/core/2015/02"
-
-
-def _trimesh(vertices, faces):
-    import trimesh
-
-    return trimesh.Trimesh(np.asarray(vertices, dtype=np.float64), np.asarray(faces, dtype=np.int64),
-                           process=False, validate=False)
 
 
 def stl_bytes(vertices: np.ndarray, faces: np.ndarray) -> bytes:
     """Binary STL (float32 coordinates, mm) with a fixed 80-byte header.
 
-    Packed with numpy in the record layout of trimesh's ``export_stl`` (header, count, then
-    normal + three corners + zero attribute per triangle); trimesh's own export spends 1–2 s per
-    tube validating face normals, this takes ≈ 0.1 s.  Normals are the unit normals of the
-    float32 corners as stored (zero for a degenerate face, as trimesh writes them).
+    Normals are the unit normals of the float32 corners as stored, computed in float64 (zero
+    for a degenerate face, as trimesh writes them), so that a reader recomputing them from the
+    file agrees (admesh otherwise "fixes" those of long sliver facets).
     """
-    V = np.asarray(vertices, dtype=np.float64)
     F = np.asarray(faces, dtype=np.int64)
-    tri = V[F].astype(np.float32)
-    # Normals of the corners as stored (float32), so that a reader recomputing them from the
-    # file agrees (admesh otherwise "fixes" those of long sliver facets).
-    t64 = tri.astype(np.float64)
-    n = np.cross(t64[:, 1] - t64[:, 0], t64[:, 2] - t64[:, 0])
-    norm = np.linalg.norm(n, axis=1)
-    n = np.divide(n, norm[:, None], out=np.zeros_like(n), where=norm[:, None] > 0)
-    rec = np.zeros(len(F), dtype=np.dtype([("normal", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")]))
+    V32 = np.asarray(vertices, dtype=np.float64).astype(np.float32)
+    V32d = V32.astype(np.float64)             # the stored corners, exactly, for the normals
+    rec = np.empty(len(F), dtype=_STL_RECORD)
+    rec["attr"] = 0
+    for k in range(3):
+        rec["v"][:, k] = V32[F[:, k]]
+    p0, p1, p2 = (V32d[F[:, k]] for k in range(3))
+    u = p1 - p0
+    v = p2 - p0
+    n = np.empty_like(u)
+    n[:, 0] = u[:, 1] * v[:, 2] - u[:, 2] * v[:, 1]
+    n[:, 1] = u[:, 2] * v[:, 0] - u[:, 0] * v[:, 2]
+    n[:, 2] = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+    norm = np.sqrt(np.einsum("ij,ij->i", n, n))
+    np.divide(n, norm[:, None], out=n, where=norm[:, None] > 0)
+    n[norm == 0] = 0.0
     rec["normal"] = n
-    rec["v"] = tri
     header = _STL_HEADER.ljust(80, b"\0") + struct.pack("<I", len(F))
     return header + rec.tobytes()
+
+
+# --------------------------------------------------------------------------------- 3MF
+
+#: "ddd" + NUL for 0..999, one little-endian word each: a row of words is its text once the NULs
+#: are dropped.
+_D3 = np.frombuffer(b"".join(b"%03d\0" % i for i in range(1000)), dtype="<u4")
+_KEEP_LAST = np.array([0, 0x00FF0000, 0x00FFFF00, 0x00FFFFFF], dtype="<u4")   # last k of 3 digits
+_POINT = np.frombuffer(b".\0\0\0", dtype="<u4")[0]
+_ROWS_PER_BLOCK = 1 << 16
+
+
+def _int_words(a: np.ndarray, groups: int) -> list:
+    """Words of the decimal digits of ``0 <= a < 1000**groups``, leading zeros as NUL."""
+    nd = np.searchsorted(10 ** np.arange(1, 3 * groups, dtype=np.int64), a, side="right") + 1
+    words = []
+    rest = a
+    for k in range(groups):                                 # least significant group first
+        words.append(_D3[rest % 1000] & _KEEP_LAST[np.clip(nd - 3 * k, 0, 3)])
+        rest = rest // 1000
+    return words[::-1]
+
+
+def _fixed_words(x: np.ndarray, int_groups: int) -> list:
+    """Words of ``x`` in fixed point with 9 decimals: sign, integer digits, point, 9 decimals.
+
+    The sign of a non-negative number and the leading zeros of the integer part (one digit
+    kept) are NUL; the nine decimals are always written (a fixed width formats fastest).
+    """
+    q = np.rint(x * 1e9).astype(np.int64)
+    a = np.abs(q)
+    ip = a // 1_000_000_000
+    fr = a - ip * 1_000_000_000
+    sign = np.where(q < 0, ord("-"), 0).astype("<u4")
+    return [sign, *_int_words(ip, int_groups), _POINT, _D3[fr // 1_000_000], _D3[(fr // 1000) % 1000], _D3[fr % 1000]]
+
+
+def _text_words(text: str) -> list:
+    b = text.encode("ascii")
+    return list(np.frombuffer(b + b"\0" * (-len(b) % 4), dtype="<u4"))
+
+
+def _rows_text(columns: list, n: int) -> bytes:
+    """Row-major text of ``n`` rows from word columns (arrays of n words or scalar words)."""
+    W = np.empty((len(columns), n), dtype="<u4")
+    for j, c in enumerate(columns):
+        W[j] = c
+    return W.T.tobytes().translate(None, b"\0")
+
+
+def _groups_for(max_int: int) -> int:
+    return max(1, -(-len(str(int(max_int))) // 3))
+
+
+def _vertex_blocks(V: np.ndarray):
+    if not np.all(np.isfinite(V)) or (len(V) and np.abs(V).max() >= 1e9):
+        raise InputError("3MF: vertex coordinates must be finite and below 1e9 mm")
+    g = _groups_for(np.abs(V).max() if len(V) else 0)
+    for i in range(0, len(V), _ROWS_PER_BLOCK):
+        B = V[i:i + _ROWS_PER_BLOCK]
+        cols = (_text_words('<vertex x="') + _fixed_words(B[:, 0], g) + _text_words('" y="')
+                + _fixed_words(B[:, 1], g) + _text_words('" z="') + _fixed_words(B[:, 2], g)
+                + _text_words('"/>\n'))
+        yield _rows_text(cols, len(B))
+
+
+@functools.lru_cache(maxsize=1)
+def _index_text_table() -> np.ndarray:
+    """The digits of 0..999999 as two words each (8 MB, once): a lookup instead of divisions."""
+    return np.stack(_int_words(np.arange(1_000_000, dtype=np.int64), 2), axis=1)
+
+
+def _triangle_blocks(F: np.ndarray):
+    n = int(F.max()) + 1 if len(F) else 1
+    table = _index_text_table() if n <= 1_000_000 else None
+    g = 2 if table is not None else _groups_for(n)
+    for i in range(0, len(F), _ROWS_PER_BLOCK):
+        B = F[i:i + _ROWS_PER_BLOCK]
+        if table is not None:
+            v = [[table[B[:, k], 0], table[B[:, k], 1]] for k in range(3)]
+        else:
+            v = [_int_words(B[:, k], g) for k in range(3)]
+        cols = (_text_words('<triangle v1="') + v[0] + _text_words('" v2="') + v[1] + _text_words('" v3="')
+                + v[2] + _text_words('"/>\n'))
+        yield _rows_text(cols, len(B))
 
 
 def threemf_bytes(vertices: np.ndarray, faces: np.ndarray, name: str = "tube") -> bytes:
     """3MF core-spec archive of one object, mm, deterministic (see module doc)."""
     V = np.asarray(vertices, dtype=np.float64)
     F = np.asarray(faces, dtype=np.int64)
-    parts = [
-        '<?xml version="1.0" encoding="UTF-8"?>\n',
-        f'<model unit="millimeter" xml:lang="en-US" xmlns="{_3MF_NS}">\n',
-        '<metadata name="Application">catr_fab</metadata>\n',
-        f'<resources>\n<object id="1" name="{_xml_attr(name)}" type="model">\n<mesh>\n<vertices>\n',
-    ]
-    parts.extend(_rows('<vertex x="%.10g" y="%.10g" z="%.10g"/>\n', V))
-    parts.append("</vertices>\n<triangles>\n")
-    parts.extend(_rows('<triangle v1="%d" v2="%d" v3="%d"/>\n', F))
-    parts.append('</triangles>\n</mesh>\n</object>\n</resources>\n<build>\n<item objectid="1"/>\n</build>\n</model>\n')
-    model = "".join(parts).encode("utf-8")
+    if len(F) and (F.min() < 0 or F.max() >= len(V)):
+        raise InputError("3MF: a face refers to a vertex that does not exist")
+    head = (
+        '<?xml version="1.0" encoding="UTF-8"?>\n'
+        f'<model unit="millimeter" xml:lang="en-US" xmlns="{_3MF_NS}">\n'
+        '<metadata name="Application">catr_fab</metadata>\n'
+        f'<resources>\n<object id="1" name="{_xml_attr(name)}" type="model">\n<mesh>\n<vertices>\n')
+    middle = "</vertices>\n<triangles>\n"
+    tail = '</triangles>\n</mesh>\n</object>\n</resources>\n<build>\n<item objectid="1"/>\n</build>\n</model>\n'
     content_types = (
         '<?xml version="1.0" encoding="UTF-8"?>\n'
         '<Types xmlns="http://schemas.openxmlformats.org/package/2006/content-types">'
@@ -112,56 +206,108 @@ def threemf_bytes(vertices: np.ndarray, faces: np.ndarray, name: str = "tube") -
         '<Relationship Target="/3D/3dmodel.model" Id="rel0" '
         'Type="http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel"/>'
         "</Relationships>\n").encode("utf-8")
-    buf = io.BytesIO()
-    with zipfile.ZipFile(buf, "w") as z:
-        for entry, data in (("[Content_Types].xml", content_types), ("_rels/.rels", rels),
-                            ("3D/3dmodel.model", model)):
-            info = zipfile.ZipInfo(entry, date_time=_ZIP_TIME)
-            info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = 0o644 << 16
-            z.writestr(info, data, compress_type=zipfile.ZIP_DEFLATED, compresslevel=1)
-    return buf.getvalue()
+
+    model = b"".join([head.encode("utf-8"), *_vertex_blocks(V), middle.encode("ascii"), *_triangle_blocks(F),
+                      tail.encode("ascii")])
+    return _zip([("[Content_Types].xml", content_types), ("_rels/.rels", rels), ("3D/3dmodel.model", model)])
 
 
-def _rows(fmt: str, A: np.ndarray, batch: int = 4096):
-    """``fmt % row`` for every row, formatted a batch at a time (one % per batch is fast)."""
-    flat = A.reshape(-1).tolist()
-    width = A.shape[1]
-    for i in range(0, len(A), batch):
-        chunk = flat[i * width:(i + batch) * width]
-        yield (fmt * (len(chunk) // width)) % tuple(chunk)
+def _raw_deflate(data: bytes) -> bytes:
+    """Raw DEFLATE, level 1: libdeflate (a declared dependency; ≈ 3.5× zlib's speed and a
+    smaller stream), zlib's level 1 if it is missing.  Either is deterministic for its version."""
+    if _libdeflate is not None:
+        return _libdeflate.deflate_compress(data, 1)
+    c = zlib.compressobj(1, zlib.DEFLATED, -15)
+    return c.compress(data) + c.flush()
+
+
+def _zip(entries) -> bytes:
+    """ZIP archive of ``entries`` = [(name, data)], each deflated, in order, dated 1980-01-01.
+
+    Written by hand (the local headers, the central directory and its end record of the ZIP
+    application note, no extra fields, no data descriptors) so that the deflater is ours;
+    ``zipfile`` reads it back (tests).  Every part here is far below the 4 GiB of plain ZIP.
+    """
+    dos_time, dos_date = 0, (1 << 5) | 1                 # 00:00:00, 1980-01-01
+    local, central, offset = [], [], 0
+    for name, data in entries:
+        n = name.encode("utf-8")
+        comp = _raw_deflate(data)
+        crc = zlib.crc32(data)
+        if max(len(data), len(comp), offset) >= 0xFFFFFFFF:
+            raise InputError("3MF: a part of 4 GiB or more needs ZIP64, which this writer does not do")
+        head = struct.pack("<IHHHHHIIIHH", 0x04034B50, 20, 0, 8, dos_time, dos_date, crc, len(comp), len(data),
+                           len(n), 0) + n
+        central.append(struct.pack("<IHHHHHHIIIHHHHHII", 0x02014B50, (3 << 8) | 20, 20, 0, 8, dos_time, dos_date,
+                                   crc, len(comp), len(data), len(n), 0, 0, 0, 0, 0o100644 << 16, offset) + n)
+        local += [head, comp]
+        offset += len(head) + len(comp)
+    cd = b"".join(central)
+    end = struct.pack("<IHHHHIIH", 0x06054B50, 0, 0, len(entries), len(entries), len(cd), offset, 0)
+    return b"".join([*local, cd, end])
 
 
 def _xml_attr(text: str) -> str:
     return (text.replace("&", "&amp;").replace('"', "&quot;").replace("<", "&lt;").replace(">", "&gt;"))
 
 
-def _scene_glb(items) -> bytes:
-    """GLB of ``items`` = [(name, vertices, faces, dz)], one node each, translated by ``dz`` (mm)."""
-    import trimesh
-    from trimesh.exchange.gltf import export_glb
+# --------------------------------------------------------------------------------- GLB
 
-    scene = trimesh.Scene()
-    for name, vertices, faces, dz in items:
-        T = np.eye(4)
-        T[2, 3] = dz
-        scene.add_geometry(_trimesh(vertices, faces), geom_name=name, node_name=name, transform=T)
-    scene.metadata["units"] = "mm"
 
-    def tag(tree):
-        tree["asset"]["extras"] = {"units": "mm", "writer": "catr_fab"}
+def _glb_part(vertices: np.ndarray, faces: np.ndarray) -> dict:
+    """The binary payload of one glTF mesh: float32 positions, uint32 indices, bounds."""
+    pos = np.ascontiguousarray(np.asarray(vertices, dtype=np.float64), dtype="<f4")
+    F = np.asarray(faces, dtype=np.int64)
+    if len(F) and (F.min() < 0 or F.max() >= len(pos) or len(pos) >= 2**32):
+        raise InputError("GLB: a face refers to a vertex that does not exist")
+    idx = np.ascontiguousarray(F, dtype="<u4")
+    return {"positions": pos.tobytes(), "indices": idx.tobytes(), "vertices": int(len(pos)),
+            "index_count": int(idx.size),
+            "min": [float(c) for c in pos.min(axis=0)] if len(pos) else [0.0] * 3,
+            "max": [float(c) for c in pos.max(axis=0)] if len(pos) else [0.0] * 3}
 
-    return export_glb(scene, include_normals=False, tree_postprocessor=tag)
+
+def _glb_from_parts(items) -> bytes:
+    """GLB of ``items`` = [(name, part, dz)]: one node per item, translated by ``dz`` (mm) along z."""
+    chunks, views, accessors, meshes, nodes = [], [], [], [], []
+    offset = 0
+    for k, (name, part, dz) in enumerate(items):
+        for data, target in ((part["positions"], 34962), (part["indices"], 34963)):
+            views.append({"buffer": 0, "byteOffset": offset, "byteLength": len(data), "target": target})
+            chunks.append(data)
+            offset += len(data)
+            pad = -len(data) % 4
+            if pad:
+                chunks.append(b"\0" * pad)
+                offset += pad
+        accessors.append({"bufferView": 2 * k, "componentType": 5126, "count": part["vertices"], "type": "VEC3",
+                          "min": part["min"], "max": part["max"]})
+        accessors.append({"bufferView": 2 * k + 1, "componentType": 5125, "count": part["index_count"],
+                          "type": "SCALAR"})
+        meshes.append({"name": name, "primitives": [{"attributes": {"POSITION": 2 * k}, "indices": 2 * k + 1,
+                                                     "mode": 4}]})
+        node = {"name": name, "mesh": k}
+        if dz:
+            node["translation"] = [0.0, 0.0, float(dz)]
+        nodes.append(node)
+    tree = {"asset": {"version": "2.0", "generator": "catr_fab", "extras": {"units": "mm", "writer": "catr_fab"}},
+            "scene": 0, "scenes": [{"nodes": list(range(len(nodes)))}], "nodes": nodes, "meshes": meshes,
+            "accessors": accessors, "bufferViews": views, "buffers": [{"byteLength": offset}]}
+    js = json.dumps(tree, sort_keys=True, separators=(",", ":")).encode("utf-8")
+    js += b" " * (-len(js) % 4)
+    total = 12 + 8 + len(js) + 8 + offset
+    return b"".join([struct.pack("<III", 0x46546C67, 2, total), struct.pack("<II", len(js), 0x4E4F534A), js,
+                     struct.pack("<II", offset, 0x004E4942), *chunks])
 
 
 def glb_bytes(vertices: np.ndarray, faces: np.ndarray, name: str = "tube") -> bytes:
-    """glTF 2.0 binary of one mesh (float32 positions, mm) via trimesh."""
-    return _scene_glb([(name, vertices, faces, 0.0)])
+    """glTF 2.0 binary of one mesh (float32 positions, mm)."""
+    return _glb_from_parts([(name, _glb_part(vertices, faces), 0.0)])
 
 
 def assembly_glb_bytes(items) -> bytes:
     """The assembly: ``items`` = [(name, vertices, faces, z offset mm)], one named node per tube."""
-    return _scene_glb(list(items))
+    return _glb_from_parts([(name, _glb_part(V, F), dz) for name, V, F, dz in items])
 
 
 def mesh_bytes(fmt: str, vertices: np.ndarray, faces: np.ndarray, name: str = "tube") -> bytes:
@@ -288,35 +434,69 @@ def parse_formats(text: str | None) -> tuple[str, ...]:
     return items
 
 
-def write_robot_meshes(robot, out: str | Path, *, formats=FORMATS, chord: float | None = None):
+def write_robot_meshes(robot, out: str | Path, *, formats=FORMATS, chord: float | None = None,
+                       workers: int = 2, durable: bool = True):
     """Mesh every tube of ``robot`` and write ``<segment>-<tube>.<fmt>`` and ``assembly.glb``.
 
+    ``chord`` (mm) as :func:`catr_fab.mesh.tube_mesh` takes it; ``None`` is the default
+    resolution (an angular step per tube).  The tubes are meshed and written by ``workers``
+    threads (numpy, zlib and file writes release the GIL); the files and their bytes do not
+    depend on the order.  ``durable=False`` writes plain files instead of atomic, fsynced ones:
+    for a folder that is itself swapped into place when complete (``catr-fab build``).
+
     Returns ``(files, meshes, summary)``: written paths, ``{name: TubeMesh}`` and a plain-data
-    summary (chord, per-tube triangles, segments per turn, seconds).
+    summary (chord, angular step, per-tube triangles, segments per turn, seconds).
     """
     import time
+    from concurrent.futures import ThreadPoolExecutor
 
-    from ..mesh import DEFAULT_CHORD, assembly_placement, tube_mesh
+    from ..mesh import DEFAULT_ANGULAR_STEP, assembly_placement, tube_mesh
 
-    chord = DEFAULT_CHORD if chord is None else float(chord)
-    if not (chord > 0 and chord < 0.1):
-        raise InputError(f"--chord = {chord!r} mm: must be a positive chord error below 0.1 mm")
+    if chord is not None:
+        chord = float(chord)
+        if not (chord > 0 and chord < 0.1):
+            raise InputError(f"--chord = {chord!r} mm: must be a positive chord error below 0.1 mm")
     out = Path(out)
-    files, meshes, tubes = [], {}, []
-    t0 = time.perf_counter()
-    for seg, which, _tube in robot.tubes():
+    out.mkdir(parents=True, exist_ok=True)
+
+    def put(path: Path, data: bytes) -> Path:
+        if durable:
+            return write_bytes(path, data)
+        path.write_bytes(data)
+        return path
+
+    def one(seg, which):
         t = time.perf_counter()
         m = tube_mesh(seg, which, chord=chord)
         dt = time.perf_counter() - t
-        meshes[m.name] = m
+        written, part = [], None
         for fmt in formats:
-            files.append(write_bytes(out / f"{m.name}.{fmt}", mesh_bytes(fmt, m.vertices, m.faces, m.name)))
+            if fmt == "glb":
+                part = _glb_part(m.vertices, m.faces)
+                data = _glb_from_parts([(m.name, part, 0.0)])
+            else:
+                data = mesh_bytes(fmt, m.vertices, m.faces, m.name)
+            written.append(put(out / f"{m.name}.{fmt}", data))
+            del data
+        return m, dt, written, part if part is not None else _glb_part(m.vertices, m.faces)
+
+    t0 = time.perf_counter()
+    tubes_in = [(seg, which) for seg, which, _tube in robot.tubes()]
+    with ThreadPoolExecutor(max(1, int(workers))) as pool:
+        done = list(pool.map(lambda sw: one(*sw), tubes_in))
+    files, meshes, tubes, parts = [], {}, [], {}
+    for m, dt, written, part in done:
+        meshes[m.name] = m
+        parts[m.name] = part
+        files.extend(written)
         tubes.append({"name": m.name, "triangles": m.n_triangles, "vertices": int(len(m.vertices)),
-                      "segments_per_turn": m.segments_per_turn, "genus": m.genus, "mesh_seconds": round(dt, 4)})
+                      "segments_per_turn": m.segments_per_turn, "chord": m.chord,
+                      "angular_step": m.info["angular_step_max"], "genus": m.genus, "mesh_seconds": round(dt, 4)})
     place = assembly_placement(robot)
-    files.append(write_bytes(out / "assembly.glb", assembly_glb_bytes(
-        [(name, m.vertices, m.faces, place[name]) for name, m in meshes.items()])))
-    summary = {"chord": chord, "units": "mm", "formats": list(formats), "tubes": tubes,
+    files.append(put(out / "assembly.glb", _glb_from_parts([(name, parts[name], place[name]) for name in meshes])))
+    summary = {"chord": max(m.chord for m in meshes.values()),
+               "angular_step": None if chord is not None else DEFAULT_ANGULAR_STEP,
+               "units": "mm", "formats": list(formats), "tubes": tubes,
                "assembly": {name: {"z_offset": place[name]} for name in meshes},
                "frame": ("per tube: axis z, base end at z = 0, outer spine at +x, inner spine at -x (SPEC §1); "
                          "assembly: proximal pattern starts at z = 0, segments straight, patterns end to end"),

@@ -20,7 +20,7 @@ def front_figure(result, fmt: str = "svg") -> bytes:
     import matplotlib.pyplot as plt
 
     segs = result.segments
-    with matplotlib.rc_context({"svg.hashsalt": "catr-fab", "svg.fonttype": "path", "font.size": 8,
+    with matplotlib.rc_context({"svg.hashsalt": "catr-fab", "svg.fonttype": "none", "font.size": 8,
                                 "path.simplify": False}):
         fig, axes = plt.subplots(1, len(segs), figsize=(4.2 * len(segs), 3.6), squeeze=False)
         for ax, r in zip(axes[0], segs):

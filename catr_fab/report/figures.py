@@ -35,6 +35,7 @@ def _mpl():
 def new_figure(w: float = 6.4, h: float = 3.6, **kw):
     """A fresh matplotlib figure (inches) with the report's deterministic settings."""
     plt = _mpl()
+    kw.setdefault("layout", "constrained")  # one layout pass at draw time (bbox "tight" draws twice)
     return plt.figure(figsize=(w, h), **kw)
 
 
@@ -45,7 +46,7 @@ def svg_of(fig, dpi: float = 100) -> str:
     """
     plt = _mpl()
     buf = io.StringIO()
-    fig.savefig(buf, format="svg", bbox_inches="tight", dpi=dpi, metadata={"Date": None, "Creator": "catr_fab"})
+    fig.savefig(buf, format="svg", dpi=dpi, metadata={"Date": None, "Creator": "catr_fab"})
     plt.close(fig)
     text = buf.getvalue()
     start = text.find("<svg")
@@ -118,14 +119,21 @@ def backbone(model, row: np.ndarray, samples_per_segment: int = 24):
 
 
 def bent_assembly(model, rows: list[tuple[str, np.ndarray]], radius: float) -> str:
-    """3D pictures of the robot bent at the given actuation rows (one panel per row)."""
-    fig = new_figure(3.2 * len(rows), 3.4)
+    """3D pictures of the robot bent at the given actuation rows (one panel per row).
+
+    Each segment's backbone is drawn as a thick line (the outer tube's diameter is stated in
+    the caption); the proximal and distal segments in different colours.
+    """
+    fig = new_figure(3.0 * len(rows), 3.3)
+    colours = ("#455a64", "#c62828", "#2e7d32")
     for k, (title, row) in enumerate(rows):
         ax = fig.add_subplot(1, len(rows), k + 1, projection="3d")
-        pts, frames = backbone(model, np.asarray(row, dtype=float))
-        X, Y, Z = _tube_surface(pts, frames, radius)
-        ax.plot_surface(X, Y, Z, color="#8899aa", linewidth=0, antialiased=False, shade=True)
-        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color="k", lw=0.6)
+        pts, _ = backbone(model, np.asarray(row, dtype=float))
+        per = (len(pts) - 1) // len(model.segments)
+        for j in range(len(model.segments)):
+            seg = pts[j * per: (j + 1) * per + 1]
+            ax.plot(seg[:, 0], seg[:, 1], seg[:, 2], color=colours[j % len(colours)], lw=3.0,
+                    solid_capstyle="round")
         span = max(np.ptp(pts, axis=0).max(), 1.0) / 2 + radius
         mid = (pts.max(axis=0) + pts.min(axis=0)) / 2
         ax.set_xlim(mid[0] - span, mid[0] + span)
@@ -135,8 +143,8 @@ def bent_assembly(model, rows: list[tuple[str, np.ndarray]], radius: float) -> s
         ax.view_init(elev=12, azim=-90)  # look along +y at the x–z bending plane
         ax.set_title(title, fontsize=8)
         ax.set_xlabel("x mm")
-        ax.set_ylabel("y mm")
         ax.set_zlabel("z mm")
+        ax.set_yticks([])
         ax.tick_params(labelsize=6)
     return svg_of(fig)
 
@@ -150,7 +158,24 @@ def _dim(ax, p0, p1, text, offset=(0.0, 0.0), color="#c62828"):
             bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
 
 
+def slit_closeups(items: list[tuple[object, float, str]]) -> str:
+    """:func:`slit_closeup` of several tubes as one figure (one panel each, two per row)."""
+    cols = 2 if len(items) > 1 else 1
+    rows_n = (len(items) + cols - 1) // cols
+    fig = new_figure(6.6, 3.0 * rows_n)
+    for k, (tube, length, title) in enumerate(items):
+        _slit_closeup_axes(fig.add_subplot(rows_n, cols, k + 1), tube, length, title)
+    return svg_of(fig)
+
+
 def slit_closeup(tube, length: float, title: str) -> str:
+    """One tube's dimensioned slit close-up (see :func:`_slit_closeup_axes`) as SVG."""
+    fig = new_figure(6.4, 3.6)
+    _slit_closeup_axes(fig.add_subplot(1, 1, 1), tube, length, title)
+    return svg_of(fig)
+
+
+def _slit_closeup_axes(ax, tube, length: float, title: str) -> None:
     """Close-up of the first tenon-mortise slits of a tube with their dimensions (SPEC §4).
 
     Draws the real removed regions (:func:`catr_fab.pattern.slit_region`) of slits 0 and 1 in
@@ -162,8 +187,6 @@ def slit_closeup(tube, length: float, title: str) -> str:
 
     w = wave(tube, length)
     s = tube.slits
-    fig = new_figure(6.4, 3.6)
-    ax = fig.add_subplot(1, 1, 1)
     u_hi = w.u0 + w.end + 1.6 * w.period
     for k in (0, 1):
         poly = slit_region(tube, length, k, chord=1e-4)
@@ -193,9 +216,8 @@ def slit_closeup(tube, length: float, title: str) -> str:
     ax.set_aspect("equal")
     ax.set_xlabel("u: arc length from the spine centre (mm)")
     ax.set_ylabel("v: axial from pattern start (mm)")
-    ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=7, loc="upper right")
-    return svg_of(fig)
+    ax.set_title(title, fontsize=8)
+    ax.legend(fontsize=6, loc="upper right")
 
 
 def sweep_paths(sweeps: list[tuple[str, np.ndarray, np.ndarray]]) -> str:

@@ -21,7 +21,7 @@ from ..kinematics import RobotModel
 from ..paper import MEASURED_THETA_MAX_DEG, TABLE2_THETA_MAX_DEG, TABLE3
 from . import figures
 
-__all__ = ["render_report", "report_context"]
+__all__ = ["render_report", "report_context", "report_parts", "PARTS"]
 
 
 def _deg(x: float) -> float:
@@ -81,7 +81,7 @@ def _crop(svg: str, x0: float, y0: float, width: float) -> str:
     return re.sub(r'(<svg[^>]*?) width="[^"]*" height="[^"]*"', r'\1', svg, count=1)
 
 
-def _pattern_context(robot: Robot, cut: dict | None) -> list[dict] | None:
+def _pattern_context(robot: Robot, cut: dict | None) -> dict | None:
     """Per tube: the real cut sheet (zoomable SVG), a dimensioned slit close-up, cut-list numbers."""
     if not cut:
         return None
@@ -98,9 +98,10 @@ def _pattern_context(robot: Robot, cut: dict | None) -> list[dict] | None:
             "entry": entry,
             "sheet_svg": _inline_svg(sheet_svg, name),
             "detail_svg": _inline_svg(_crop(sheet_svg, tube.base_length - 0.5, 0.0, 6.0), f"{name}-detail"),
-            "closeup_svg": figures.slit_closeup(tube, seg.length, f"{name}: slits 0 and 1 near the spine edge"),
         })
-    return out
+    closeups = figures.slit_closeups([(tube, seg.length, f"{seg.name}-{which}: slits 0 and 1 at the spine edge")
+                                      for seg, which, tube in robot.tubes()])
+    return {"tubes": out, "closeups_svg": closeups}
 
 
 def _optimise_context(opt: dict | None) -> dict | None:
@@ -116,7 +117,7 @@ def _optimise_context(opt: dict | None) -> dict | None:
     }
 
 
-def _verification_context(robot: Robot, ver: dict | None, ws: dict | None) -> dict | None:
+def _verification_context(robot: Robot, ver: dict | None, ws: dict | None, points=None) -> dict | None:
     if not ver:
         return None
     from ..verification import expected_sweep
@@ -130,7 +131,7 @@ def _verification_context(robot: Robot, ver: dict | None, ws: dict | None) -> di
     out = {"sweeps": ver["sweeps"], "paper_mean_error": ver.get("paper_mean_error", {}),
            "protocol": ver.get("protocol", ""), "sweep_svg": figures.sweep_paths(sweeps)}
     if ws:
-        P, _ = sample_tips(model, int(ws.get("samples", 50_000)), seed=0)
+        P = points if points is not None else sample_tips(model, int(ws.get("samples", 50_000)), seed=0)[0]
         out["workspace"] = ws
         out["workspace_svg"] = figures.workspace_projections(P, ws.get("voxel_cm3"))
     return out
@@ -198,14 +199,12 @@ def _mesh_context(robot: Robot, insp: dict | None) -> dict | None:
         z = V[F][:, :, 2]
         keep = np.all((z > m.pattern_start - 0.8) & (z < m.pattern_start + 2.5), axis=1)
         views.append((f"{seg.name}-{which}", V, F[keep]))
-    return {"rows": rows, "chord": insp.get("chord"), "passed": insp.get("passed"),
+    return {"rows": rows, "chord": insp.get("chord"), "angular_step": insp.get("angular_step"), "passed": insp.get("passed"),
             "views_svg": figures.tube_views(views), "convergence": insp.get("convergence")}
 
 
-def report_context(robot: Robot, results: dict) -> dict:
-    """Everything the template shows, as plain data and SVG strings."""
-    from .. import __version__
-
+def _bending_figures(robot: Robot, results: dict) -> dict:
+    """θ vs D_p and the assembly straight / pulled / pushed (within the stroke)."""
     analysis = results["analyse"]
     model = RobotModel.from_design(robot)
     seg_info = []
@@ -216,22 +215,49 @@ def report_context(robot: Robot, results: dict) -> dict:
 
     # The assembly bent at the stroke-limited θ_up (pull) and θ_down (push) of every segment,
     # all segments in the same plane (theta_M = 0), the distal fully extended.
-    pull, push = [], []
+    pull, push, straight = [], [], []
     for seg, a in zip(robot.segments, analysis["segments"]):
         dd = a["d_o"] + a["d_i"]
         q = seg.translation[1]
         pull += [q, -a["theta_up_stroke_limited"] * dd, 0.0]
         push += [q, a["theta_down_stroke_limited"] * dd, 0.0]
-    straight_row = []
-    for seg in robot.segments:
-        straight_row += [seg.translation[1], 0.0, 0.0]
-    rows = [("straight", np.array(straight_row)),
+        straight += [q, 0.0, 0.0]
+    rows = [("straight", np.array(straight)),
             ("pulled: θ_up (stroke-limited)", np.array(pull)),
             ("pushed: θ_down (stroke-limited)", np.array(push))]
     figs["assembly"] = figures.bent_assembly(model, rows, radius=robot.segments[0].outer.R_o)
+    return figs
 
-    pattern = _pattern_context(robot, results.get("cut"))
 
+#: The report's parts: name -> function(robot, results) -> template data.
+PARTS = {
+    "figures": _bending_figures,
+    "pattern": lambda robot, results: _pattern_context(robot, results.get("cut")),
+    "optimise": lambda robot, results: _optimise_context(results.get("optimise")),
+    "verification": lambda robot, results: _verification_context(
+        robot, results.get("verification"), results.get("workspace"), results.get("workspace_points")),
+    "statics": lambda robot, results: _statics_context(robot, results.get("statics")),
+    "ik": lambda robot, results: _ik_context(robot, results.get("ik")),
+    "mesh": lambda robot, results: _mesh_context(robot, results.get("inspect")),
+}
+
+
+def report_parts(robot: Robot, results: dict, names) -> dict:
+    """Compute the named :data:`PARTS` now (the build does this while the meshes are built)."""
+    return {name: PARTS[name](robot, results) for name in names}
+
+
+def report_context(robot: Robot, results: dict) -> dict:
+    """Everything the template shows, as plain data and SVG strings.
+
+    Parts already in ``results["report_parts"]`` (computed earlier from the same results) are
+    reused; the others are computed here.
+    """
+    from .. import __version__
+
+    analysis = results["analyse"]
+    parts = dict(results.get("report_parts") or {})
+    parts.update(report_parts(robot, results, [n for n in PARTS if n not in parts]))
     checks = analysis["checks"]
     counts = {lvl: sum(c["level"] == lvl for c in checks) for lvl in ("error", "warning", "info")}
     return {
@@ -242,14 +268,7 @@ def report_context(robot: Robot, results: dict) -> dict:
         "checks": checks,
         "counts": counts,
         "paper": _paper_rows(robot, analysis),
-        "figures": figs,
-        "pattern": pattern,
-        "optimise": _optimise_context(results.get("optimise")),
-        "verification": _verification_context(robot, results.get("verification"), results.get("workspace")),
-        "statics": _statics_context(robot, results.get("statics")),
-        "ik": _ik_context(robot, results.get("ik")),
-        "mesh": _mesh_context(robot, results.get("inspect")),
-        "results": results,
+        **parts,
         "deg": _deg,
     }
 
