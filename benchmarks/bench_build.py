@@ -53,6 +53,10 @@ def main() -> None:
     same = all(m == manifests[0] for m in manifests)
     print(f"\nmanifest hashes identical across runs: {same}")
     if not same:
+        for k, m in enumerate(manifests[1:], start=1):
+            diff = [a[0] for a, b in zip(manifests[0], m) if a != b]
+            if diff:
+                print(f"run {k} differs from run 0 in: {', '.join(diff)}")
         sys.exit(1)
 
 

@@ -364,13 +364,16 @@ def run_build(robot: Robot, dest: Path, options: dict | None = None, progress=No
         background = [(n, f) for n, f in STAGES if n in BACKGROUND_STAGES]
         foreground = [(n, f) for n, f in STAGES if n not in BACKGROUND_STAGES]
         pool = future = None
-        if background and ctx.options.get("parallel", True):
+        import multiprocessing
+
+        if background and ctx.options.get("parallel", True) and "fork" in multiprocessing.get_all_start_methods():
             # The mesh stages are independent of the others and heavy: run them in a second
-            # process on the second core while this one runs the rest (issue 7: ≤ 5 s).
-            import multiprocessing
+            # process on the second core while this one runs the rest (issue 7: ≤ 5 s).  "fork",
+            # not "spawn": a spawned child re-imports the caller's __main__ (a script without a
+            # main guard, or stdin, breaks) and pays every import again.
             from concurrent.futures import ProcessPoolExecutor
 
-            pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
+            pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork"))
             future = pool.submit(_run_in_child, ctx.robot, ctx.out, ctx.options, background)
         elif background:
             foreground = list(STAGES)

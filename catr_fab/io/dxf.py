@@ -55,6 +55,14 @@ def dxf_document(sheet: CutSheet):
             msp.add_lwpolyline(pts, format="xyb", close=bool(path.closed), dxfattribs={"layer": name})
     for x, y, h, text in sheet.texts:
         msp.add_text(text, height=float(h), dxfattribs={"layer": "ANNOTATION", "insert": (float(x), float(y))})
+    # ezdxf registers the CLASS records of the entity types in use by iterating a *set*, so their
+    # order (e.g. ACDBPLACEHOLDER vs LAYOUT) followed PYTHONHASHSEED and the bytes changed between
+    # processes.  Register every class now and put the records in sorted order; writing adds none.
+    doc.classes.add_required_classes(doc.dxfversion)
+    records = doc.classes.classes
+    ordered = sorted(records.items())
+    records.clear()
+    records.update(ordered)
     return doc
 
 
