@@ -30,6 +30,8 @@ Checks never raise.
 
 from __future__ import annotations
 
+import copy
+import functools
 import math
 
 import numpy as np
@@ -132,7 +134,24 @@ def _lvl(error: bool, warn: bool) -> str:
 
 def tube_fabrication_checks(segment: Segment, which: str, min_feature: float, kerf: float = 0.0,
                             mode: str = "outline", chord: float = FAB_CHORD) -> tuple[list[Check], dict | None]:
-    """Fabrication checks of one tube and the measurements they used (``None`` if unbuildable)."""
+    """Fabrication checks of one tube and the measurements they used (``None`` if unbuildable).
+
+    Pure and deterministic, so memoised (``analyse`` and ``cut`` in one build ask for the same
+    tubes); callers get their own copies.
+    """
+    checks, measured = _tube_fabrication_checks(segment, which, float(min_feature), float(kerf), mode, float(chord))
+    return list(checks), copy.deepcopy(measured)
+
+
+@functools.lru_cache(maxsize=16)
+def _tube_fabrication_checks(segment: Segment, which: str, min_feature: float, kerf: float,
+                             mode: str, chord: float) -> tuple[tuple[Check, ...], dict | None]:
+    checks, measured = _tube_fabrication_checks_uncached(segment, which, min_feature, kerf, mode, chord)
+    return tuple(checks), measured
+
+
+def _tube_fabrication_checks_uncached(segment: Segment, which: str, min_feature: float, kerf: float,
+                                      mode: str, chord: float) -> tuple[list[Check], dict | None]:
     subject = f"{segment.name}.{which}"
     tube = segment.tube(which)
     s = tube.slits

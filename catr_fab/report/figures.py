@@ -119,33 +119,36 @@ def backbone(model, row: np.ndarray, samples_per_segment: int = 24):
 
 
 def bent_assembly(model, rows: list[tuple[str, np.ndarray]], radius: float) -> str:
-    """3D pictures of the robot bent at the given actuation rows (one panel per row).
+    """One 3D picture of the robot at several actuation rows (e.g. straight, θ_up, θ_down).
 
-    Each segment's backbone is drawn as a thick line (the outer tube's diameter is stated in
-    the caption); the proximal and distal segments in different colours.
+    Each state's backbone is a thick line, its distal segment dashed; one axes keeps the figure
+    cheap to draw and puts the states side by side in the same frame.
     """
-    fig = new_figure(3.0 * len(rows), 3.3)
-    colours = ("#455a64", "#c62828", "#2e7d32")
+    fig = new_figure(5.2, 4.0)
+    ax = fig.add_subplot(1, 1, 1, projection="3d")
+    colours = ("#455a64", "#1565c0", "#c62828", "#2e7d32")
+    every = []
     for k, (title, row) in enumerate(rows):
-        ax = fig.add_subplot(1, len(rows), k + 1, projection="3d")
         pts, _ = backbone(model, np.asarray(row, dtype=float))
+        every.append(pts)
         per = (len(pts) - 1) // len(model.segments)
         for j in range(len(model.segments)):
             seg = pts[j * per: (j + 1) * per + 1]
-            ax.plot(seg[:, 0], seg[:, 1], seg[:, 2], color=colours[j % len(colours)], lw=3.0,
-                    solid_capstyle="round")
-        span = max(np.ptp(pts, axis=0).max(), 1.0) / 2 + radius
-        mid = (pts.max(axis=0) + pts.min(axis=0)) / 2
-        ax.set_xlim(mid[0] - span, mid[0] + span)
-        ax.set_ylim(mid[1] - span, mid[1] + span)
-        ax.set_zlim(mid[2] - span, mid[2] + span)
-        ax.set_box_aspect((1, 1, 1))
-        ax.view_init(elev=12, azim=-90)  # look along +y at the x–z bending plane
-        ax.set_title(title, fontsize=8)
-        ax.set_xlabel("x mm")
-        ax.set_zlabel("z mm")
-        ax.set_yticks([])
-        ax.tick_params(labelsize=6)
+            ax.plot(seg[:, 0], seg[:, 1], seg[:, 2], color=colours[k % len(colours)], lw=2.5,
+                    ls="-" if j == 0 else "--", label=title if j == 0 else None)
+    allp = np.vstack(every)
+    span = max(np.ptp(allp, axis=0).max(), 1.0) / 2 + radius
+    mid = (allp.max(axis=0) + allp.min(axis=0)) / 2
+    ax.set_xlim(mid[0] - span, mid[0] + span)
+    ax.set_ylim(mid[1] - span, mid[1] + span)
+    ax.set_zlim(mid[2] - span, mid[2] + span)
+    ax.set_box_aspect((1, 1, 1))
+    ax.view_init(elev=12, azim=-90)  # look along +y at the x–z bending plane
+    ax.set_xlabel("x mm")
+    ax.set_zlabel("z mm")
+    ax.set_yticks([])
+    ax.tick_params(labelsize=6)
+    ax.legend(fontsize=7, loc="upper left")
     return svg_of(fig)
 
 
