@@ -327,7 +327,7 @@ BACKGROUND_STAGES = frozenset({"mesh", "inspect"})
 
 def _run_in_child(robot: Robot, out: Path, options: dict, stages) -> tuple[dict, list]:
     """Run ``stages`` in this (child) process; return their results without heavy arrays."""
-    # One thread here: the parent process keeps the other core busy with the other stages.
+    # One thread: the parent process keeps the other core busy with the other stages.
     ctx = BuildContext(robot=robot, out=out, options={"mesh_workers": 1, **options})
     done = []
     for name, fn in stages:

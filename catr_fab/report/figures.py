@@ -165,7 +165,9 @@ def slit_closeups(items: list[tuple[object, float, str]]) -> str:
     """:func:`slit_closeup` of several tubes as one figure (one panel each, two per row)."""
     cols = 2 if len(items) > 1 else 1
     rows_n = (len(items) + cols - 1) // cols
-    fig = new_figure(6.6, 3.0 * rows_n)
+    # Fixed margins, not the constrained layout: with this many annotations it costs 2×.
+    fig = new_figure(6.6, 3.0 * rows_n, layout=None)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.08, top=0.95, wspace=0.25, hspace=0.35)
     for k, (tube, length, title) in enumerate(items):
         _slit_closeup_axes(fig.add_subplot(rows_n, cols, k + 1), tube, length, title)
     return svg_of(fig)
@@ -217,8 +219,8 @@ def _slit_closeup_axes(ax, tube, length: float, title: str) -> None:
     ax.set_xlim(-0.05, u_hi + 0.1)
     ax.set_ylim(b - 0.3, v0 + w.pitch + w.d_h / 2 + 0.15)
     ax.set_aspect("equal")
-    ax.set_xlabel("u: arc length from the spine centre (mm)")
-    ax.set_ylabel("v: axial from pattern start (mm)")
+    ax.set_xlabel("u = arc from the spine centre (mm)", fontsize=7)
+    ax.set_ylabel("v = axial (mm)", fontsize=7)
     ax.set_title(title, fontsize=8)
     ax.legend(fontsize=6, loc="upper right")
 
@@ -228,7 +230,8 @@ def sweep_paths(sweeps: list[tuple[str, np.ndarray, np.ndarray]]) -> str:
 
     ``sweeps``: ``(segment name, D_p (r,), tips (r, 3))`` in each segment's base frame.
     """
-    fig = new_figure(6.4, 3.4)
+    fig = new_figure(6.4, 3.4, layout=None)
+    fig.subplots_adjust(left=0.09, right=0.86, bottom=0.14, top=0.9, wspace=0.35)
     axes = fig.subplots(1, len(sweeps), squeeze=False)[0]
     for ax, (name, D, P) in zip(axes, sweeps):
         sc = ax.scatter(P[:, 0], P[:, 2], c=D, cmap="coolwarm", s=8, vmin=-2.0, vmax=2.0)
@@ -238,13 +241,14 @@ def sweep_paths(sweeps: list[tuple[str, np.ndarray, np.ndarray]]) -> str:
         ax.set_title(f"{name}: expected tip, 0.1 mm steps", fontsize=8)
         ax.set_xlabel("x (mm)")
         ax.set_ylabel("z (mm)")
-    fig.colorbar(sc, ax=list(axes), label="D_p (mm)", shrink=0.8)
+    fig.colorbar(sc, cax=fig.add_axes((0.89, 0.18, 0.02, 0.68)), label="push/pull D_p (mm)")
     return svg_of(fig)
 
 
 def workspace_projections(points: np.ndarray, volume_cm3: float | None) -> str:
     """Occupancy of sampled tip positions projected on the x–z and x–y planes (cf. Fig. 7(c))."""
-    fig = new_figure(6.4, 3.2)
+    fig = new_figure(6.4, 3.2, layout=None)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.14, top=0.9, wspace=0.3)
     axes = fig.subplots(1, 2)
     m = float(np.abs(points).max()) * 1.02
     for ax, (a, b, la, lb) in zip(axes, ((0, 2, "x", "z"), (0, 1, "x", "y"))):

@@ -181,17 +181,10 @@ def _ik_context(robot: Robot, ik: dict | None) -> dict | None:
 PICTURE_CHORD = 2e-3
 
 
-def _mesh_context(robot: Robot, insp: dict | None) -> dict | None:
-    if not insp:
-        return None
+def _mesh_views(robot: Robot) -> str:
+    """3D pictures of every tube's real mesh, drawn coarse (:data:`PICTURE_CHORD`)."""
     from ..mesh import tube_mesh
 
-    rows = []
-    for name, r in insp["tubes"].items():
-        rows.append({"name": name, "watertight": r["watertight"], "genus": r["genus"],
-                     "expected_genus": r["analytic"].get("genus"), "triangles": r.get("mesh", {}).get("triangles"),
-                     "segments_per_turn": r.get("mesh", {}).get("segments_per_turn"),
-                     "rel": r["relative_error"], "passed": r.get("passed")})
     views = []
     for seg, which, _t in robot.tubes():
         m = tube_mesh(seg, which, chord=PICTURE_CHORD, validate=False)
@@ -199,8 +192,22 @@ def _mesh_context(robot: Robot, insp: dict | None) -> dict | None:
         z = V[F][:, :, 2]
         keep = np.all((z > m.pattern_start - 0.8) & (z < m.pattern_start + 2.5), axis=1)
         views.append((f"{seg.name}-{which}", V, F[keep]))
-    return {"rows": rows, "chord": insp.get("chord"), "angular_step": insp.get("angular_step"), "passed": insp.get("passed"),
-            "views_svg": figures.tube_views(views), "convergence": insp.get("convergence")}
+    return figures.tube_views(views)
+
+
+def _mesh_context(robot: Robot, insp: dict | None, views_svg: str | None = None) -> dict | None:
+    if not insp:
+        return None
+    rows = []
+    for name, r in insp["tubes"].items():
+        rows.append({"name": name, "watertight": r["watertight"], "genus": r["genus"],
+                     "expected_genus": r["analytic"].get("genus"), "triangles": r.get("mesh", {}).get("triangles"),
+                     "segments_per_turn": r.get("mesh", {}).get("segments_per_turn"),
+                     "rel": r["relative_error"], "passed": r.get("passed")})
+    return {"rows": rows, "chord": insp.get("chord"), "angular_step": insp.get("angular_step"),
+            "passed": insp.get("passed"),
+            "views_svg": views_svg if views_svg is not None else _mesh_views(robot),
+            "convergence": insp.get("convergence")}
 
 
 def _bending_figures(robot: Robot, results: dict) -> dict:
@@ -238,7 +245,9 @@ PARTS = {
         robot, results.get("verification"), results.get("workspace"), results.get("workspace_points")),
     "statics": lambda robot, results: _statics_context(robot, results.get("statics")),
     "ik": lambda robot, results: _ik_context(robot, results.get("ik")),
-    "mesh": lambda robot, results: _mesh_context(robot, results.get("inspect")),
+    "mesh_views": lambda robot, results: _mesh_views(robot),
+    "mesh": lambda robot, results: _mesh_context(robot, results.get("inspect"),
+                                                 (results.get("report_parts") or {}).get("mesh_views")),
 }
 
 
@@ -257,7 +266,9 @@ def report_context(robot: Robot, results: dict) -> dict:
 
     analysis = results["analyse"]
     parts = dict(results.get("report_parts") or {})
-    parts.update(report_parts(robot, results, [n for n in PARTS if n not in parts]))
+    for name in PARTS:  # in order, each seeing the parts before it (the mesh table reuses its views)
+        if name not in parts:
+            parts[name] = PARTS[name](robot, {**results, "report_parts": parts})
     checks = analysis["checks"]
     counts = {lvl: sum(c["level"] == lvl for c in checks) for lvl in ("error", "warning", "info")}
     return {
