@@ -3,7 +3,7 @@
 Runs the real console script in a subprocess (fresh interpreter, as a user would), REPEAT
 times, and prints wall time, the stage times from the JSON summary, and the peak resident
 memory of the child (ru_maxrss).  Also checks that consecutive builds give identical manifest
-hashes.  Usage: ``python benchmarks/bench_build.py [REPEAT]``.
+hashes.  Runs are 3 s apart.  Usage: ``python benchmarks/bench_build.py [REPEAT]``.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 REPEAT = int(sys.argv[1]) if len(sys.argv) > 1 else 3
+PAUSE = 3.0  # seconds between runs
 EXE = Path(sys.executable).with_name("catr-fab")
 
 
@@ -33,6 +34,7 @@ def main() -> None:
     walls, manifests, peaks, stages = [], [], [], {}
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(REPEAT):
+            time.sleep(PAUSE)  # let the previous run's ~200 MB of writes and its processes settle
             out = Path(tmp) / f"run{k}"
             wall, summary, peak = one(out)
             walls.append(wall)
