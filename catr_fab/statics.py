@@ -56,6 +56,7 @@ import numpy as np
 from .design import Segment
 from .errors import CatrFabError
 from .kinetostatics import arc, offsets
+from .paper import TABLE4_DEVIATION_MM
 from .sections import axis_moment_x, bend_moment
 
 __all__ = [
@@ -77,12 +78,9 @@ __all__ = [
 #: Weight of one gram (N): g = 9.80665 m/s² (standard gravity).
 G_N_PER_GRAM = 9.80665e-3
 
-#: Paper Table IV: ``{D_p^p (mm): {load (g): deviation (mm)}}`` measured by EM tracking.
-TABLE_IV = {
-    0.5: {20: 6.65, 30: 10.74, 40: 14.14},
-    1.0: {20: 7.05, 30: 10.52, 40: 11.83},
-    1.5: {20: 6.22, 30: 8.83, 40: 11.99},
-}
+#: Paper Table IV: ``{D_p^p (mm): {load (g): deviation (mm)}}`` measured by EM tracking
+#: (the published numbers live in :mod:`catr_fab.paper`).
+TABLE_IV = TABLE4_DEVIATION_MM
 
 
 @dataclass(frozen=True, slots=True)

@@ -42,6 +42,7 @@ import numpy as np
 from .errors import InputError
 from .kinematics import RobotModel
 from .kinetostatics import tip_position
+from .paper import EM_MEAN_ERROR_MM
 
 __all__ = [
     "SWEEP_COLUMNS",
@@ -61,7 +62,7 @@ SWEEP_COLUMNS = ("segment", "Dp", "x", "y", "z")
 DP_MATCH = 1e-6
 
 #: The paper's reported mean tip errors (mm) of the sweep against EM tracking (Section V).
-PAPER_MEAN_ERROR = {"proximal": 2.3, "distal": 2.7}
+PAPER_MEAN_ERROR = dict(EM_MEAN_ERROR_MM)
 
 
 def sweep_values(peak: float = 2.0, step: float = 0.1) -> np.ndarray:

@@ -44,6 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .kinematics import RobotModel, forward
+from .paper import WORKSPACE_CM3
 
 __all__ = [
     "PAPER_VOLUME_CM3",
@@ -60,7 +61,7 @@ __all__ = [
 ]
 
 #: The paper's reported task-space volume (cm³) of the Table II design with ``q_p`` inactive.
-PAPER_VOLUME_CM3 = 870.0
+PAPER_VOLUME_CM3 = WORKSPACE_CM3
 
 #: Default samples per voxel of the occupancy estimate (see the module docstring): with the
 #: paper design's very uneven task-space density, fewer leave rim voxels empty that one closing

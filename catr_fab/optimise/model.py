@@ -66,6 +66,7 @@ import numpy as np
 from .. import tolerances
 from ..checks import spine_fibre_distance
 from ..design import TABLE1_BOUNDS, Segment
+from ..paper import TABLE3 as _PAPER_TABLE3, TUBES_OD_ID_MM as _PAPER_TUBES
 from ..sections import lateral_moment, neutral_offset
 
 __all__ = [
@@ -86,23 +87,13 @@ TWO_PI = 2.0 * math.pi
 FORMULATIONS = ("paper", "physical")
 ODD_N = (1, 3, 5)
 
-#: Radii (R_o, R_i) of the paper's tubes, Table II read as OD/ID per tube (SPEC §1), mm.
-TABLE_II = {
-    "proximal": {"outer": (0.85, 0.75), "inner": (0.70, 0.60)},
-    "distal": {"outer": (0.55, 0.45), "inner": (0.40, 0.30)},
-}
+#: Radii (R_o, R_i) of the paper's tubes, Table II read as OD/ID per tube (SPEC §1), mm
+#: (from :mod:`catr_fab.paper`, which holds the published numbers once).
+TABLE_II = {seg: {w: (_PAPER_TUBES[(seg, w)][0] / 2.0, _PAPER_TUBES[(seg, w)][1] / 2.0) for w in ("outer", "inner")}
+            for seg in ("proximal", "distal")}
 
 #: Table III of the paper as printed (N unrounded; θ_s in rad).
-TABLE_III = {
-    "proximal": {
-        "outer": dict(beta=0.5070, l_s=0.6348, d_g=0.4697, N=59.8, n=5, d_s=0.0317, d_h=0.3, theta_s=1.1238),
-        "inner": dict(beta=0.5, l_s=0.5815, d_g=0.35, N=73.17, n=5, d_s=0.06, d_h=0.25, theta_s=0.9557),
-    },
-    "distal": {
-        "outer": dict(beta=0.513, l_s=0.6857, d_g=0.4665, N=59.94, n=3, d_s=0.0339, d_h=0.3, theta_s=1.0893),
-        "inner": dict(beta=0.4992, l_s=0.5775, d_g=0.35, N=73.19, n=3, d_s=0.06, d_h=0.25, theta_s=0.9161),
-    },
-}
+TABLE_III = {seg: {w: dict(_PAPER_TABLE3[(seg, w)]) for w in ("outer", "inner")} for seg in ("proximal", "distal")}
 
 
 @dataclass(frozen=True, slots=True)
