@@ -25,7 +25,7 @@ closed form (plus one monotone bisection), because every remaining constraint is
   ``d_h = d_h,min`` loses nothing.  This needs ``l_s ≥ l_s,min`` never to bind, which holds when
   ``d_h,min / tan θ_s,max ≥ l_s,min`` (Table I: 0.144 ≥ 0.1; asserted).
 * A larger ``θ_s`` shortens ``a`` and so relaxes every neck and ``l_s ≤ l_s,max`` constraint
-  (``d/dθ [d_s tan(θ/2) + d_h / tan θ] < 0`` inside Table I).  The inner tube's ``θ_s`` does not
+  (``d/dθ [d_h / tan θ] < 0``).  The inner tube's ``θ_s`` does not
   enter ``K``, so it is set to ``θ_s,max``; the outer's does (``1/cos θ_s``), so its range
   ``[θ_min, θ_s,max]`` is kept: ``K ∈ [N d_s,lo / cos θ_min, N d_s,hi(θ_s,max) / cos θ_s,max]``.
 * ``d_s`` is bounded by linear constraints only.
@@ -43,8 +43,9 @@ Formulations
 ``physical`` (default) adds what a cut tube needs, with ``m = max(min_feature, kerf)``:
 
 * ``tenon-neck``: centreline neck ``l_s - 2a ≥ m``;
-* ``material-neck``: ``l_s - 2a - d_s tan(θ_s/2) ≥ m`` (the neck left once the slit of width
-  ``d_s`` is cut; :mod:`catr_fab.pattern` refuses ``≤ 0``);
+* ``material-neck``: ``l_s - 2a - d_s ≥ m`` (the neck left once the slit of width ``d_s`` is
+  cut, as :mod:`catr_fab.fabrication` measures it on the cut geometry; :mod:`catr_fab.pattern`
+  refuses ``≤ 0``);
 * ``end-clearance``: ``l_s - 2a ≥ d_s`` (the first flank's round corner stays out of the spine,
   a condition of :mod:`catr_fab.pattern`);
 * ``web``: ``(d_s + d_g) - d_h - d_s ≥ m`` (the thinnest material between slits);
@@ -259,7 +260,7 @@ class TubeModel:
         hi = ds_base
         if self.form.physical:
             neck = h - a
-            hi = np.minimum(hi, np.minimum(neck - self.form.margin, (neck - self.m) / np.tan(theta / 2.0)))
+            hi = np.minimum(hi, np.minimum(neck - self.form.margin, neck - self.m))
         ls = h + a
         ok = (ls <= self.ls_max) & (ls >= self.ls_min)
         return np.where(ok, hi, -np.inf)
@@ -289,9 +290,7 @@ class TubeModel:
 
         Closed forms of the three constraints that bound ``θ_s`` from below:
         ``l_s = h + d_h/tan θ ≤ l_s,max``; physical end clearance ``h - d_h/tan θ ≥ d_s``; and the
-        material neck ``d_s t + d_h (1 - t²)/(2t) ≤ h - m`` with ``t = tan(θ/2)``, i.e.
-        ``(2 d_s - d_h) t² - 2 (h - m) t + d_h ≤ 0``, which (``2 d_s < d_h`` in Table I) holds
-        for ``t`` above the positive root.
+        material neck ``h - d_h/tan θ - d_s ≥ m``, i.e. ``tan θ ≥ d_h / (h - d_s - m)``.
         """
         dh = self.dh
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -300,10 +299,8 @@ class TubeModel:
             if self.form.physical:
                 room = h - ds_lo - self.form.margin
                 th = np.maximum(th, np.where(room > 0, np.arctan(dh / room), np.inf))
-                A = 2.0 * ds_lo - dh
-                g = h - self.m
-                t = (g - np.sqrt(g * g - A * dh)) / A
-                th = np.maximum(th, np.where(np.isfinite(t) & (t > 0), 2.0 * np.arctan(t), np.inf))
+                room = h - ds_lo - self.m
+                th = np.maximum(th, np.where(room > 0, np.arctan(dh / room), np.inf))
         th = np.maximum(th, self.th_min)
         th = np.where(feas, np.minimum(th, self.th_max), self.th_max)
         # Round-off can leave the closed form an ulp on the wrong side: step onto the feasible one.
@@ -557,7 +554,7 @@ def pair_constraints(segment: Segment, form: Formulation, pt: PairPoint, printed
         if form.physical:
             neck = p.l_s - 2 * a
             rows.append(_row(f"tenon-neck.{which}", neck, m, "ge"))
-            rows.append(_row(f"material-neck.{which}", neck - p.d_s * math.tan(p.theta_s / 2), m, "ge"))
+            rows.append(_row(f"material-neck.{which}", neck - p.d_s, m, "ge"))
             rows.append(_row(f"end-clearance.{which}", neck, p.d_s, "ge"))
             rows.append(_row(f"web.{which}", (p.d_s + p.d_g) - p.d_h - p.d_s, m, "ge"))
             rows.append(_row(f"spine-arc.{which}", p.beta * t.R_i, m, "ge"))
