@@ -13,7 +13,7 @@ from .design import Robot
 from .kinetostatics import max_angles, offsets
 from .sections import spine_section
 
-__all__ = ["analyse"]
+__all__ = ["analyse", "coupling_residuals", "table3_residuals"]
 
 
 def analyse(robot: Robot, extra_checks=()) -> dict:

@@ -135,7 +135,11 @@ def stage_verification(ctx: BuildContext) -> list[Path]:
     ctx.results["workspace"] = ws
     ctx.results["workspace_points"] = P  # the report draws these; not written to any file
     statics = None
-    if ctx.robot.name == "paper-dual-segment":  # Table IV was measured on this design only
+    from .io.design_toml import load_design
+
+    # Table IV was measured on the paper's proximal segment only: compare when this design's
+    # proximal segment is that one (whatever the design is called).
+    if ctx.robot.segments[0] == load_design(None).segments[0]:
         rows = table_iv_fast(ctx.robot.segments[0], TABLE_IV_EI_FIT, mode="force")
         statics = {"table_iv": rows, "EI_fit": TABLE_IV_EI_FIT, "mode": "force-held F_A, elastica",
                    "note": ("Table IV is the paper's bench data for its proximal segment; EI calibrated "
@@ -212,12 +216,15 @@ def stage_ik(ctx: BuildContext) -> list[Path]:
     targets = line_path(IK_LINE[0], IK_LINE[1], 6)
     warm = solver.solve(targets, path=True)
     cold = solver.solve(targets, path=False)
+    # SPEC §8 ``ik`` shape; per-target ``seconds`` are left out so the file's bytes are stable.
     data = {
-        "targets": targets.tolist(),
+        "design": ctx.robot.name,
         "method": "fast",
-        "path": warm.rows(),
+        "path": True,
+        "targets": targets.tolist(),
+        "solutions": warm.rows(),
     }
-    for row in data["path"]:
+    for row in data["solutions"]:
         row.pop("seconds", None)
     ctx.results["ik"] = {
         "targets": targets, "solutions": warm.A, "position_error_max": float(np.max(warm.position_error)),

@@ -6,7 +6,6 @@ They are passed explicitly to the functions that use them; nothing mutates them 
 from __future__ import annotations
 
 __all__ = [
-    "SMALL_ANGLE",
     "COUPLING_REL",
     "PITCH_REL",
     "CLOSURE_REL",
@@ -27,10 +26,6 @@ __all__ = [
     "PAPER_BETA_MARGIN",
     "OPTIMISE_BETA",
 ]
-
-#: Below this bending angle (rad) the arc formulas switch to their series; the series to the
-#: orders used are exact to double precision there, and the closed forms lose digits below it.
-SMALL_ANGLE = 1e-4
 
 #: Relative mismatch of the slit coupling equation ``(2 l_s - 2 d_h/tan θ_s) n = (2π-β) R_o``
 #: tolerated before a warning: 1e-3 of the cut arc is ≈ 5 µm on the paper's tubes, the order of

@@ -12,7 +12,8 @@ import math
 
 import numpy as np
 
-__all__ = ["svg_of", "theta_vs_dp", "bent_assembly", "new_figure"]
+__all__ = ["svg_of", "new_figure", "theta_vs_dp", "backbone", "bent_assembly", "slit_closeup", "slit_closeups",
+           "sweep_paths", "workspace_projections", "ik_path", "tube_views"]
 
 
 def _mpl():
@@ -83,16 +84,6 @@ def theta_vs_dp(segments: list[dict]) -> str:
     ax.set_ylabel("bending angle (°), + toward outer spine")
     ax.legend(fontsize=7, loc="upper left", ncols=1)
     return svg_of(fig)
-
-
-def _tube_surface(centres: np.ndarray, frames: np.ndarray, radius: float, n_around: int = 12):
-    """Surface grid of a tube of ``radius`` around a polyline with per-point frames (m,3,3)."""
-    phi = np.linspace(0, 2 * np.pi, n_around)
-    ex = frames[:, :, 0]
-    ey = frames[:, :, 1]
-    pts = (centres[:, None, :] + radius * (np.cos(phi)[None, :, None] * ex[:, None, :]
-                                           + np.sin(phi)[None, :, None] * ey[:, None, :]))
-    return pts[..., 0], pts[..., 1], pts[..., 2]
 
 
 def backbone(model, row: np.ndarray, samples_per_segment: int = 24):

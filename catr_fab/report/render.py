@@ -166,9 +166,9 @@ def _ik_context(robot: Robot, ik: dict | None) -> dict | None:
 
     model = RobotModel.from_design(robot)
     worst = max(ik["seconds_warm_median"], ik["seconds_cold_median"]) * 1000.0
-    # The next power of ten above the measured median: deterministic unless the time sits
-    # within noise of a decade boundary (0.25 ms here, far from 1 ms).
-    bound = 10.0 ** math.ceil(math.log10(max(worst, 1e-6)))
+    # A decade bound of the measured median, never below 10 ms: the measured ≈ 0.4 ms would have
+    # to grow 25× to change the text, so the report's bytes do not follow machine load.
+    bound = max(10.0, 10.0 ** math.ceil(math.log10(max(worst, 1e-6))))
     return {**{k: v for k, v in ik.items() if k not in ("targets", "solutions", "seconds_warm_median",
                                                        "seconds_cold_median")},
             "time_bound_ms": bound,
