@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Callable
 
 from .design import Robot
+from .io.atomic import UMASK
 
 __all__ = ["BuildContext", "STAGES", "FINAL_STAGES", "run_build"]
 
@@ -46,8 +47,8 @@ def stage_analyse(ctx: BuildContext) -> list[Path]:
 
     result = analyse(ctx.robot, extra_checks=fabrication_checks(ctx.robot))
     ctx.results["analyse"] = result
-    (ctx.out / "analysis.json").write_text(_json(result), "utf-8")
-    (ctx.out / "design.toml").write_text(dumps_design(ctx.robot), "utf-8")
+    (ctx.out / "analysis.json").write_bytes(_json(result).encode("utf-8"))
+    (ctx.out / "design.toml").write_bytes(dumps_design(ctx.robot).encode("utf-8"))
     return [ctx.out / "analysis.json", ctx.out / "design.toml"]
 
 
@@ -74,7 +75,7 @@ def stage_kinematics(ctx: BuildContext) -> list[Path]:
             "chain": "T_z(q) R_z(alpha) T_x(r) R_y(theta) T_x(-r) R_z(-alpha), r = L_b/theta (SPEC §6)",
         },
     }
-    (ctx.out / "kinematics.json").write_text(_json(data), "utf-8")
+    (ctx.out / "kinematics.json").write_bytes(_json(data).encode("utf-8"))
     return [ctx.out / "kinematics.json"]
 
 
@@ -249,7 +250,7 @@ def stage_report(ctx: BuildContext) -> list[Path]:
     from .report.render import render_report
 
     html = render_report(ctx.robot, ctx.results)
-    (ctx.out / "report.html").write_text(html, "utf-8")
+    (ctx.out / "report.html").write_bytes(html.encode("utf-8"))
     return [ctx.out / "report.html"]
 
 
@@ -412,11 +413,9 @@ def run_build(robot: Robot, dest: Path, options: dict | None = None, progress=No
                       for p in files],
             "resolved_design": dumps_design(robot),
         }
-        (tmp / "manifest.json").write_text(_json(manifest), "utf-8")
+        (tmp / "manifest.json").write_bytes(_json(manifest).encode("utf-8"))
         # mkdtemp creates 0700; a build output is an ordinary folder (0777 minus the umask).
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o777 & ~umask)
+        os.chmod(tmp, 0o777 & ~UMASK)
         # Swap: move the old output aside, move the new one in, then delete the old one.
         old = None
         if dest.exists():

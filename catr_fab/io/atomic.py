@@ -9,7 +9,12 @@ import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["write_bytes", "write_text"]
+__all__ = ["write_bytes", "write_text", "UMASK"]
+
+#: The process umask, read once at import: ``os.umask`` can only be read by setting it, which
+#: is process-wide and would race with threads that create files meanwhile.
+UMASK = os.umask(0)
+os.umask(UMASK)
 
 
 def write_bytes(path: str | Path, data: bytes) -> Path:
@@ -19,9 +24,7 @@ def write_bytes(path: str | Path, data: bytes) -> Path:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         # mkstemp creates 0600; the result should be an ordinary file (0666 minus the umask).
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
+        os.chmod(tmp, 0o666 & ~UMASK)
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
