@@ -7,7 +7,6 @@ includes the cvxpy relaxation bound and its import.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 
@@ -16,17 +15,11 @@ import numpy as np
 from catr_fab.design import TABLE1_BOUNDS
 from catr_fab.io.design_toml import load_design
 from catr_fab.optimise import PairModel, formulation_for, optimise_robot, trace_front
+from catr_fab.optimise.run import with_material
 from catr_fab.sections import lateral_moment, neutral_offset
 from catr_fab.checks import spine_fibre_distance
 
 TWO_PI = 2 * math.pi
-
-
-def with_material(robot, name):
-    m = robot.materials[name]
-    return dataclasses.replace(robot, segments=tuple(
-        dataclasses.replace(s, outer=dataclasses.replace(s.outer, material=m),
-                            inner=dataclasses.replace(s.inner, material=m)) for s in robot.segments))
 
 
 def best_of(fn, n=3):

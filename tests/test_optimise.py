@@ -20,27 +20,20 @@ from catr_fab.errors import InputError
 from catr_fab.io.design_toml import dumps_design, loads_design
 from catr_fab.optimise import Pick, PairModel, formulation_for, optimise_robot, pick_knee, relaxation_bound, trace_front
 from catr_fab.optimise.model import TABLE_III, evaluate_point
-from catr_fab.optimise.run import _segment_with
+from catr_fab.optimise.run import _segment_with, with_material
 from catr_fab.pattern import cut_sheet
 
 TWO_PI = 2 * math.pi
 
 
-def _with_material(robot, name):
-    m = robot.materials[name]
-    return dataclasses.replace(robot, segments=tuple(
-        dataclasses.replace(s, outer=dataclasses.replace(s.outer, material=m),
-                            inner=dataclasses.replace(s.inner, material=m)) for s in robot.segments))
-
-
 @pytest.fixture(scope="module")
 def nitinol(paper_robot):
-    return _with_material(paper_robot, "NiTi")
+    return with_material(paper_robot, "NiTi")
 
 
 @pytest.fixture(scope="module")
 def spring(paper_robot):
-    return _with_material(paper_robot, "SS304-spring")
+    return with_material(paper_robot, "SS304-spring")
 
 
 @pytest.fixture(scope="module")

@@ -20,7 +20,7 @@ from .model import (TABLE_II, TABLE_III, TWO_PI, Formulation, PairModel, PairPoi
 from .solve import Front, Search, nondominated, pick_knee, relaxation_bound, trace_front, diagnose
 
 __all__ = ["DEFAULT_KERF", "Pick", "parse_pick", "SegmentResult", "OptimiseResult", "optimise_robot",
-           "csv_rows", "CSV_COLUMNS", "table_iii_points"]
+           "csv_rows", "CSV_COLUMNS", "table_iii_points", "with_material"]
 
 #: Default laser kerf (mm): ``MIN_FEATURE`` is "about twice a fibre laser's kerf on thin wall"
 #: (tolerances), so half of it.  Table I's ``d_s ≥ 0.03 mm`` keeps it from binding.
@@ -89,7 +89,8 @@ class OptimiseResult:
     summary: dict
 
 
-def _with_material(robot: Robot, material: str | None) -> Robot:
+def with_material(robot: Robot, material: str | None) -> Robot:
+    """``robot`` with every tube's material replaced by ``robot.materials[material]`` (``None``: unchanged)."""
     if material is None:
         return robot
     if material not in robot.materials:
@@ -214,7 +215,7 @@ def optimise_robot(robot: Robot, formulation: str = "physical", pick: Pick | Non
     min_points = min(min_points, max_points)
     if not (kerf >= 0 and math.isfinite(kerf)):
         raise InputError(f"--kerf {kerf!r} mm: must be a non-negative finite width")
-    robot = _with_material(robot, material)
+    robot = with_material(robot, material)
     if theta_max is not None and not (0 < theta_max < math.inf):
         raise InputError(f"--theta-max {theta_max!r}°: must be a positive angle")
     th_cap = math.radians(theta_max) if theta_max is not None else math.inf
