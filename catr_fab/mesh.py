@@ -54,6 +54,7 @@ import numpy as np
 
 from . import tolerances
 from .errors import GeometryError
+from .pattern import sagitta_step
 
 __all__ = [
     "TubeMesh",
@@ -137,9 +138,7 @@ def angular_step(R_o: float, chord: float) -> float:
     """
     if not (chord > 0 and math.isfinite(chord)):
         raise GeometryError(f"chord = {chord!r} mm: must be a positive finite length")
-    if chord >= R_o:
-        return math.pi / 2.0
-    return min(math.pi / 2.0, 2.0 * math.acos(1.0 - chord / R_o))
+    return sagitta_step(R_o, chord)
 
 
 def _divide(a: float, b: float, step: float) -> np.ndarray:

@@ -57,6 +57,7 @@ from .errors import GeometryError, InputError
 
 __all__ = [
     "PatternError",
+    "sagitta_step",
     "Wave",
     "Contour",
     "wave",
@@ -366,12 +367,20 @@ def slit_contour(tube: Tube, length: float, k: int = 0, kerf: float = 0.0) -> Co
     return Contour(c.points + np.array([0.0, k * tube.slits.pitch]), c.bulges.copy())
 
 
+def sagitta_step(radius: float, chord: float) -> float:
+    """Largest angle (rad) whose chord on ``radius`` deviates from the arc by ≤ ``chord`` (mm).
+
+    ``2 acos(1 - chord / radius)``, capped at ``π/2`` (also when ``chord ≥ radius``).  Used for
+    the slit arcs here and for the tube's facets in :mod:`catr_fab.mesh`.
+    """
+    if chord >= radius:
+        return math.pi / 2.0
+    return min(math.pi / 2.0, 2.0 * math.acos(1.0 - chord / radius))
+
+
 def _arc_steps(sweep: float, radius: float, chord: float) -> int:
     """Sub-segments for an arc so that the sagitta of each chord is at most ``chord``."""
-    if chord >= radius:
-        step = math.pi / 2.0
-    else:
-        step = 2.0 * math.acos(1.0 - chord / radius)
+    step = sagitta_step(radius, chord)
     k = max(1, int(math.ceil(abs(sweep) / step - 1e-12)))
     # An even count puts a vertex at the middle of every arc: the tips of the round slit ends,
     # which touch the spine edges, are then exact polygon vertices.
