@@ -371,7 +371,6 @@ def _cmd_build(args) -> int:
 
 def _cmd_report(args) -> int:
     """Run the whole pipeline in a scratch folder and keep only ``report.html`` (SPEC §8)."""
-    import shutil
     import tempfile
 
     from .build import run_build
@@ -382,7 +381,6 @@ def _cmd_report(args) -> int:
     with tempfile.TemporaryDirectory(prefix="catr-fab-report.") as scratch:
         run_build(robot, Path(scratch) / robot.name)
         data = (Path(scratch) / robot.name / "report.html").read_bytes()
-        shutil.rmtree(Path(scratch) / robot.name, ignore_errors=True)
     target = write_bytes(out / "report.html", data)
     sys.stdout.write(f"wrote {target}\n")
     return 0
