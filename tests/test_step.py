@@ -24,6 +24,7 @@ from catr_fab.mesh import brep
 from catr_fab.mesh.brep_check import (
     check_shape,
     check_solid,
+    is_valid,
     shape_volume,
     topology_counts,
 )
@@ -161,6 +162,61 @@ def test_either_ellipse_orientation(paper_robot, R_o, R_i):
     c = check_shape(shape, R_o=R_o, length=H, N=3, volume_analytic=analytic)
     assert c["passed"] is True, c
     assert abs(c["relative_error"]) <= STEP_VOLUME_REL
+
+
+def _small_solid(paper_robot, N=3):
+    seg = paper_robot.segments[0]
+    tube = seg.outer
+    s = tube.slits
+    return brep.build_tube_solid(tube.R_o, tube.R_i, 2.0 + N * s.pitch, 1.0, pattern.slit_contour(tube, seg.length, 0),
+                                 s.pitch, N)
+
+
+def _rebuilt(shape, change):
+    """A new solid of ``shape``'s faces, face ``i`` replaced by ``change(i, face)`` (None drops it)."""
+    from OCP.BRep import BRep_Builder
+    from OCP.TopAbs import TopAbs_FACE
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopoDS import TopoDS_Shell, TopoDS_Solid
+
+    B = BRep_Builder()
+    shell, solid = TopoDS_Shell(), TopoDS_Solid()
+    B.MakeShell(shell)
+    ex, i = TopExp_Explorer(shape, TopAbs_FACE), 0
+    while ex.More():
+        f = change(i, ex.Current())
+        if f is not None:
+            B.Add(shell, f)
+        i, _ = i + 1, ex.Next()
+    B.MakeSolid(solid)
+    B.Add(solid, shell)
+    return solid
+
+
+def test_face_by_face_brepcheck_agrees_with_the_whole_shape_analyser(paper_robot):
+    """is_valid runs BRepCheck per face, per shell: it must say what BRepCheck_Analyzer of the
+    whole solid says, on a valid solid and on solids broken in topology and in geometry."""
+    from OCP.BRep import BRep_Builder, BRep_Tool
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.gp import gp_Pnt
+    from OCP.TopAbs import TopAbs_VERTEX
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopoDS import TopoDS
+
+    def whole(shape):
+        return bool(BRepCheck_Analyzer(shape, True, False).IsValid())
+
+    good = _small_solid(paper_robot)
+    assert is_valid(good) is True and whole(good) is True
+    for broken in (_rebuilt(good, lambda i, f: None if i == 7 else f),            # a hole in the shell
+                   _rebuilt(good, lambda i, f: f.Reversed() if i == 7 else f)):   # one face turned inside out
+        assert is_valid(broken) is False and whole(broken) is False
+    # Geometry: one slit vertex moved 10 µm off its curves (a fresh solid: shapes share their TShapes).
+    moved = _small_solid(paper_robot)
+    v = TopoDS.Vertex(TopExp_Explorer(moved, TopAbs_VERTEX).Current())
+    p = BRep_Tool.Pnt_s(v)
+    BRep_Builder().UpdateVertex(v, gp_Pnt(p.X() + 0.01, p.Y(), p.Z()), 1e-7)
+    assert is_valid(moved) is False and whole(moved) is False
 
 
 def test_uncut_tube_is_an_annulus():

@@ -119,6 +119,7 @@ class _Block:
         self.axes: dict = {}
         self.vectors: dict = {}
         self.analytic: dict = {}
+        self.knot_texts: dict = {}
 
     def add(self, body: str) -> int:
         n = self.next
@@ -174,16 +175,27 @@ class _Block:
             return self._bspline_surface(s)
         raise TypeError(f"STEP writer: surface type {s.DynamicType().Name()} is not supported")
 
+    def knots(self, values, mults) -> str:
+        """``(mults),(knots)`` of a B-spline, shared by text: the translated slits repeat them."""
+        key = (tuple(values), tuple(mults))
+        text = self.knot_texts.get(key)
+        if text is None:
+            text = self.knot_texts[key] = f"({','.join(map(str, mults))}),({_reals(values)})"
+        return text
+
     def _bspline_surface(self, s) -> int:
         nu, nv = s.NbUPoles(), s.NbVPoles()
-        rows = ["(" + ",".join(f"#{self.point(s.Pole(i, j))}" for j in range(1, nv + 1)) + ")"
+        point, pole = self.point, s.Pole
+        rows = ["(" + ",".join([f"#{point(pole(i, j))}" for j in range(1, nv + 1)]) + ")"
                 for i in range(1, nu + 1)]
-        uk = [s.UKnot(i) for i in range(1, s.NbUKnots() + 1)]
-        vk = [s.VKnot(i) for i in range(1, s.NbVKnots() + 1)]
-        um = ",".join(str(s.UMultiplicity(i)) for i in range(1, len(uk) + 1))
-        vm = ",".join(str(s.VMultiplicity(i)) for i in range(1, len(vk) + 1))
+        nku, nkv = s.NbUKnots(), s.NbVKnots()
+        uk = self.knots([s.UKnot(i) for i in range(1, nku + 1)], [s.UMultiplicity(i) for i in range(1, nku + 1)])
+        vk = self.knots([s.VKnot(i) for i in range(1, nkv + 1)], [s.VMultiplicity(i) for i in range(1, nkv + 1)])
+        # knots() gives "(mults),(values)"; the surface wants (u mults),(v mults),(u values),(v values).
+        um, uv = uk.split("),(", 1)
+        vm, vv = vk.split("),(", 1)
         poles = f"({','.join(rows)})"
-        knots = f"({um}),({vm}),({_reals(uk)}),({_reals(vk)}),.UNSPECIFIED."
+        knots = f"{um}),{vm}),({uv},({vv},.UNSPECIFIED."
         du, dv = s.UDegree(), s.VDegree()
         if not (s.IsURational() or s.IsVRational()):
             return self.add(f"B_SPLINE_SURFACE_WITH_KNOTS('',{du},{dv},{poles},.UNSPECIFIED.,.F.,.F.,.F.,{knots})")
@@ -204,11 +216,11 @@ class _Block:
         if isinstance(c, Geom_Circle):
             return self.add(f"CIRCLE('',#{self.axis2(c.Position())},{step_real(c.Radius())})")
         if isinstance(c, Geom_BSplineCurve):
-            n = c.NbPoles()
-            poles = "(" + ",".join(f"#{self.point(c.Pole(i))}" for i in range(1, n + 1)) + ")"
-            k = [c.Knot(i) for i in range(1, c.NbKnots() + 1)]
-            m = ",".join(str(c.Multiplicity(i)) for i in range(1, len(k) + 1))
-            knots = f"({m}),({_reals(k)}),.UNSPECIFIED."
+            n, nk = c.NbPoles(), c.NbKnots()
+            point, pole = self.point, c.Pole
+            poles = "(" + ",".join([f"#{point(pole(i))}" for i in range(1, n + 1)]) + ")"
+            knots = self.knots([c.Knot(i) for i in range(1, nk + 1)], [c.Multiplicity(i) for i in range(1, nk + 1)])
+            knots += ",.UNSPECIFIED."
             if not c.IsRational():
                 return self.add(f"B_SPLINE_CURVE_WITH_KNOTS('',{c.Degree()},{poles},.UNSPECIFIED.,.F.,.F.,{knots})")
             w = _reals(c.Weight(i) for i in range(1, n + 1))
@@ -269,15 +281,19 @@ def brep_block(shape, name: str, first_id: int = FIRST_BLOCK_ID) -> BrepBlock:
     TopExp.MapShapes_s(shape, TopAbs_EDGE, emap)
     eid = {}
 
+    curve_of, first_vertex, last_vertex, as_edge = BRep_Tool.Curve_s, TopExp.FirstVertex_s, TopExp.LastVertex_s, TopoDS.Edge
+
     def edge(e) -> int:
         i = emap.FindIndex(e)
         n = eid.get(i)
         if n is None:
-            ef = TopoDS.Edge(e.Oriented(TopAbs_FORWARD))
+            # FirstVertex/LastVertex without CumOri give the edge's own (forward) ends, whatever
+            # the orientation of the use at hand.
+            ef = as_edge(e)
             if not ef.Location().IsIdentity():
                 raise TypeError("STEP writer: located edges are not supported")
-            c = BRep_Tool.Curve_s(ef, 0.0, 0.0)
-            v0, v1 = TopExp.FirstVertex_s(ef), TopExp.LastVertex_s(ef)
+            c = curve_of(ef, 0.0, 0.0)
+            v0, v1 = first_vertex(ef), last_vertex(ef)
             n = eid[i] = b.add(f"EDGE_CURVE('',#{vertex(v0)},#{vertex(v1)},#{b.curve(c)},.T.)")
         return n
 
@@ -526,8 +542,8 @@ def write_step(robot, out: str | Path, *, check: bool = True, assembly: bool = T
     "assembly": {"file", "name", "parts", "placement_z", "bytes"} or None, "units": "mm", ...}``.
     """
     from catr_fab.fabrication import pattern
-    from catr_fab.mesh.brep import CURVE_TOL, preload
     from catr_fab.mesh.assembly import assembly_placement
+    from catr_fab.mesh.brep import CURVE_TOL, preload
 
     t0 = time.perf_counter()
     preload()
