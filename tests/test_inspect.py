@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from catr_fab import tolerances
-from catr_fab.mesh.inspect import inspect_mesh, tube_reference
-from catr_fab.mesh.topology import topology
 from catr_fab.io.meshfiles import FORMATS, assembly_glb_bytes, mesh_bytes, read_mesh
 from catr_fab.mesh.build import robot_meshes, tube_mesh
+from catr_fab.mesh.inspect import inspect_mesh, tube_reference
+from catr_fab.mesh.topology import topology
 from catr_fab.physics.sections import polygon_moments, spine_section
 
 # ------------------------------------------------------------------- polygon moments
@@ -173,20 +173,23 @@ def test_assembly_glb_has_one_named_node_per_tube(paper_robot):
     items = [(name, m.vertices, m.faces, place[name]) for name, m in meshes.items()]
     a = assembly_glb_bytes(items)
     assert a == assembly_glb_bytes(items)
-    scene = trimesh.load(io.BytesIO(a), file_type="glb")
+    import struct
+
+    n = struct.unpack_from("<I", a, 12)[0]
+    tree = json.loads(a[20:20 + n])
+    # one named node and one named mesh per tube (a tube over 65,535 vertices has several primitives)
+    assert [nd["name"] for nd in tree["nodes"]] == [m["name"] for m in tree["meshes"]] == list(meshes)
+    assert any(len(m["primitives"]) > 1 for m in tree["meshes"])      # chord 4e-4: some tubes are split
+    scene = trimesh.load(io.BytesIO(a), file_type="glb", merge_primitives=True)
     assert sorted(scene.geometry) == sorted(meshes)
     # glTF: metres, tube axis along +Y; the distal outer tube is moved along +Y by its offset (mm → m)
     y0 = scene.graph["distal-outer"][0][1, 3]
     np.testing.assert_allclose(y0, place["distal-outer"] * 1e-3, atol=1e-12)
     # a distinct material per tube role, so a viewer shows the nesting
-    import json
-    import struct
-
-    n = struct.unpack_from("<I", a, 12)[0]
-    tree = json.loads(a[20:20 + n])
     assert sorted(m["name"] for m in tree["materials"]) == ["inner tube", "outer tube"]
-    role = {m["name"]: tree["materials"][m["primitives"][0]["material"]]["name"] for m in tree["meshes"]}
-    assert all(role[name] == name.rsplit("-", 1)[1] + " tube" for name in role)
+    for m in tree["meshes"]:
+        assert {tree["materials"][p["material"]]["name"] for p in m["primitives"]} == {
+            m["name"].rsplit("-", 1)[1] + " tube"}
 
 
 def test_assembly_glb_is_in_metres_along_plus_y(paper_robot):
@@ -267,6 +270,11 @@ def test_cli_mesh_and_inspect(tmp_path, capsys):
     assert set(data["sections"]["spine"]) >= {"area", "neutral_offset", "I_lateral", "I_bend"}
     assert set(data["analytic"]["sections"]["annulus"]) == {"I"}
     assert data["genus"] == 75
+    # the GLB (several uint16 primitives at this chord) reads back as the same closed tube
+    assert main(["inspect", str(out / "distal-inner.glb"), "--tube", "distal-inner", "--json"]) == 0
+    glb = json.loads(capsys.readouterr().out)
+    assert glb["watertight"] is True and glb["genus"] == 75
+    np.testing.assert_allclose(glb["volume"], data["volume"], rtol=1e-6)   # both float32
     assert main(["inspect", str(tmp_path / "missing.stl"), "--json"]) == 2
     assert main(["inspect", str(out / "distal-inner.stl"), "--tube", "nope-outer", "--json"]) == 2
 

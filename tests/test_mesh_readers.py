@@ -3,7 +3,9 @@
 * every 3MF by ``lib3mf``, the 3MF Consortium's reader: unit millimetre, no reader warning, a
   manifold oriented mesh with our vertex and triangle counts and our volume;
 * every GLB by the Khronos glTF validator (npm ``gltf-validator``; ``.ci/run`` installs it under
-  ``.ci/node``): 0 errors and 0 warnings;
+  ``.ci/node``): 0 errors and 0 warnings — the shipped ones (one ``uint16`` primitive per tube) and
+  the other two layouts of docs/model.md §8: a tube over 65,535 vertices split into windowed
+  ``uint16`` primitives, and the ``uint32`` fallback;
 * the 3MF bytes do not depend on whether an optional compressor is installed.
 """
 
@@ -38,7 +40,7 @@ def shipped(tmp_path_factory):
 
 def test_every_3mf_reads_in_lib3mf(shipped):
     lib3mf = pytest.importorskip("lib3mf")
-    out, files, meshes = shipped
+    out, _files, meshes = shipped
     wrapper = lib3mf.get_wrapper()
     for name, m in meshes.items():
         model = wrapper.CreateModel()
@@ -59,19 +61,49 @@ def test_every_3mf_reads_in_lib3mf(shipped):
         assert not objects.MoveNext()   # one object per file
 
 
-@pytest.mark.skipif(shutil.which("node") is None or not VALIDATOR.is_dir(),
-                    reason="the Khronos glTF validator is not installed (.ci/run installs it: npm gltf-validator)")
+_NO_VALIDATOR = pytest.mark.skipif(
+    shutil.which("node") is None or not VALIDATOR.is_dir(),
+    reason="the Khronos glTF validator is not installed (.ci/run installs it: npm gltf-validator)")
+
+
+def _validate(path: Path) -> None:
+    env = {**os.environ, "NODE_PATH": str(VALIDATOR.parent)}
+    res = subprocess.run(["node", str(ROOT / "tests" / "tools" / "gltf_validate.js"), str(path)],
+                         capture_output=True, text=True, env=env, timeout=120, check=False)
+    assert res.returncode == 0, res.stderr
+    report = json.loads(res.stdout)
+    assert (report["errors"], report["warnings"]) == (0, 0), (path.name, report["messages"])
+
+
+@_NO_VALIDATOR
 def test_every_glb_passes_the_khronos_validator(shipped):
-    out, files, _meshes = shipped
+    _out, files, _meshes = shipped
     glbs = sorted(p for p in files if p.suffix == ".glb")
     assert len(glbs) == 5   # four tubes and the assembly
-    env = {**os.environ, "NODE_PATH": str(VALIDATOR.parent)}
     for path in glbs:
-        res = subprocess.run(["node", str(ROOT / "tests" / "tools" / "gltf_validate.js"), str(path)],
-                             capture_output=True, text=True, env=env, timeout=120)
-        assert res.returncode == 0, res.stderr
-        report = json.loads(res.stdout)
-        assert (report["errors"], report["warnings"]) == (0, 0), (path.name, report["messages"])
+        _validate(path)
+
+
+@_NO_VALIDATOR
+def test_split_and_uint32_glbs_pass_the_khronos_validator(tmp_path):
+    from catr_fab import load_design
+    from catr_fab.io.meshfiles import assembly_glb_bytes, glb_bytes
+    from catr_fab.mesh.build import tube_mesh
+
+    robot = load_design()
+    big = tube_mesh(robot.segments[0], "inner", chord=4e-4)           # 91k vertices: 7 windows
+    small = tube_mesh(robot.segments[1], "outer", chord=4e-3)
+    perm = np.random.default_rng(0).permutation(len(big.vertices))   # spans over 65,535: uint32
+    shuffled = np.empty_like(big.vertices)
+    shuffled[perm] = big.vertices
+    files = {"split.glb": glb_bytes(big.vertices, big.faces, big.name),
+             "uint32.glb": glb_bytes(shuffled, perm[big.faces], big.name),
+             "mixed.glb": assembly_glb_bytes([(big.name, big.vertices, big.faces, 0.0),
+                                              (small.name, small.vertices, small.faces, 10.0),
+                                              ("shuffled-inner", shuffled, perm[big.faces], 20.0)])}
+    for name, data in files.items():
+        (tmp_path / name).write_bytes(data)
+        _validate(tmp_path / name)
 
 
 def test_3mf_bytes_do_not_depend_on_an_optional_compressor():

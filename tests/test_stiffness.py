@@ -237,6 +237,15 @@ def test_cache_key_is_per_tube_and_follows_the_cell(paper_robot):
     assert k != tube_key(replace(t, slits=replace(t.slits, d_s=t.slits.d_s * 1.01)), seg.length, "coarse")
     assert k != tube_key(t, seg.length, "default")
     assert k != tube_key(t, seg.length, "coarse", kind="plain")
+    # Six times the length with six times the slits: the same pitch, the same cell, the same key.
+    from catr_fab.fabrication.pattern import slit_centreline, slit_contour
+
+    t6 = replace(t, slits=replace(t.slits, N=6 * t.slits.N))
+    assert t6.slits.pitch == t.slits.pitch
+    assert tube_key(t6, 6 * seg.length, "coarse") == k
+    a, b = slit_contour(t, seg.length, 0), slit_contour(t6, 6 * seg.length, 0)
+    assert (a.points == b.points).all() and (a.bulges == b.bulges).all()
+    assert (slit_centreline(t, seg.length, 0) == slit_centreline(t6, 6 * seg.length, 0)).all()
 
 
 def test_report_data(coarse, paper_robot, cache_dir):
@@ -261,6 +270,20 @@ def test_report_data(coarse, paper_robot, cache_dir):
         assert f["within_gauge"] == (abs(f["force"]) <= FORCE_GAUGE_RANGE_N)
     rows = rep["strain_checks"]
     assert len(rows) == 2 * 2 * len(paper_robot.segments)
+    # Six times as long with six times the slits: the same cells (read from the cache), but no
+    # bench to compare with, so no Table IV (its loads fold the 180 mm segment: no equilibrium).
+    from dataclasses import replace
+
+    from catr_fab.io.design_toml import is_bench_segment
+
+    long = replace(paper_robot, segments=tuple(
+        replace(seg, length=6 * seg.length, outer=replace(seg.outer, slits=replace(seg.outer.slits, N=6 * seg.outer.slits.N)),
+                inner=replace(seg.inner, slits=replace(seg.inner.slits, N=6 * seg.inner.slits.N)))
+        for seg in paper_robot.segments))
+    assert is_bench_segment(paper_robot.segments[0]) and not is_bench_segment(long.segments[0])
+    rep6 = stiffness_report(long, "coarse", cache_dir=cache_dir)
+    assert rep6["table_iv"] is None
+    assert [t["EI_bend"] for t in rep6["tubes"]] == [t["EI_bend"] for t in rep["tubes"]]
     for r in rows:
         # the cut geometry concentrates strain: the FE peak exceeds the uniform-curvature bound
         assert r["fe"] > r["uniform"] > 0

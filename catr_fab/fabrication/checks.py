@@ -39,39 +39,174 @@ import shapely
 from shapely.geometry import LineString, Polygon
 
 from catr_fab import tolerances
-from catr_fab.validation.design_checks import Check
-from catr_fab.design.model import Robot, Segment
+from catr_fab.design.model import Robot, Segment, Tube
+from catr_fab.fabrication.pattern import (
+    PatternError,
+    flatten,
+    slit_centre,
+    slit_centreline,
+    slit_contour,
+    wave,
+)
 from catr_fab.physics import slit
-from catr_fab.fabrication.pattern import PatternError, flatten, slit_centre, slit_centreline, slit_contour, wave
+from catr_fab.validation.design_checks import Check
 
-__all__ = ["FAB_CHORD", "measure_tube", "tube_fabrication_checks", "fabrication_checks"]
+__all__ = ["FAB_CHORD", "fabrication_checks", "measure_tube", "tube_fabrication_checks"]
 
-#: Chord error (mm) of the polygons the checks measure: 10 nm keeps a 74-slit tube's checks
-#: at tens of milliseconds; straight-edge distances (web, slit width, spine) are exact anyway,
-#: and arc-bounded ones (neck, between two arcs) err on the safe side by at most 2 × 10 nm.
+#: Chord error (mm) of the polygons the checks measure: 10 nm (≈ 740 vertices a slit) keeps the
+#: checks below 0.1 ms a slit (all slits are measured at once); straight-edge distances (web,
+#: slit width, spine) are exact anyway, and arc-bounded ones (neck, between two arcs) err on the
+#: safe side by at most 2 × 10 nm.
 FAB_CHORD = 1e-5
 
 
-def _slit_polygons(segment: Segment, which: str, chord: float) -> list[Polygon]:
-    tube = segment.tube(which)
-    base = flatten(slit_contour(tube, segment.length, 0), chord)
-    pitch = tube.slits.pitch
-    return [Polygon(base + np.array([0.0, k * pitch])) for k in range(tube.slits.N)]
+def _slit_coords(tube: Tube, length: float, chord: float) -> np.ndarray:
+    """Vertices of every slit polygon, ``(N, m, 2)`` mm: slit 0's flattened contour moved by ``k`` pitches.
+
+    One numpy addition builds all the slits (each row is exactly ``base + (0, k × pitch)``, the
+    polygon slit ``k`` is cut from), instead of one Python ``Polygon`` call per slit.
+    """
+    base = flatten(slit_contour(tube, length, 0), chord)
+    s = tube.slits
+    coords = np.repeat(base[None, :, :], s.N, axis=0)
+    coords[:, :, 1] += (np.arange(s.N) * s.pitch)[:, None]
+    return coords
 
 
-def _material_pieces(poly: Polygon, level: float, u_lo: float, u_hi: float, tol: float) -> list[float]:
-    """Lengths of material along ``v = level`` between slit parts, excluding the end pieces."""
-    line = LineString([(u_lo, level), (u_hi, level)])
-    rest = line.difference(poly)
-    out = []
-    for g in getattr(rest, "geoms", [rest]):
-        if g.is_empty or g.length <= 0:
-            continue
-        x0, _, x1, _ = g.bounds
-        if x0 <= u_lo + tol or x1 >= u_hi - tol:
-            continue
-        out.append(g.length)
+def _crossings(a: np.ndarray, b: np.ndarray, axis: int, level) -> tuple[np.ndarray, np.ndarray]:
+    """Where the edges ``a -> b`` (``(N, m, 2)``) of every ring cross the line ``x[axis] = level``.
+
+    ``level`` is one value or one per ring.
+    An edge crosses when its two ends lie on opposite sides (half-open: a vertex on the line
+    counts once), so every closed ring crosses an even number of times and, sorted along the
+    line, the crossings bound the runs inside the polygon: ``[c0, c1], [c2, c3], ...``.  Returns
+    ``(ring, position)`` of every crossing, sorted by ring, then by position along the line.
+    """
+    lv = np.broadcast_to(np.asarray(level, dtype=float), a.shape[:1])[:, None]
+    xa, xb = a[:, :, axis], b[:, :, axis]
+    ring, i = np.nonzero((xa < lv) != (xb < lv))
+    xa, xb = xa[ring, i], xb[ring, i]
+    ya, yb = a[ring, i, 1 - axis], b[ring, i, 1 - axis]
+    pos = ya + (lv[ring, 0] - xa) / (xb - xa) * (yb - ya)
+    order = np.lexsort((pos, ring))
+    return ring[order], pos[order]
+
+
+def _rank(ring: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Index of each sorted crossing within its ring, and every ring's crossing count."""
+    count = np.bincount(ring, minlength=n)
+    start = np.cumsum(count) - count
+    return np.arange(len(ring)) - start[ring], count
+
+
+def _inside_lengths(a: np.ndarray, b: np.ndarray, axis: int, level: float, lo: float, hi: float) -> np.ndarray:
+    """Per ring, the length of the segment ``x[axis] = level``, ``lo..hi`` along it, inside the polygon."""
+    ring, pos = _crossings(a, b, axis, level)
+    pos = np.clip(pos, lo, hi)
+    rank, _ = _rank(ring, len(a))
+    even = np.flatnonzero(rank % 2 == 0)
+    return np.bincount(ring[even], weights=pos[even + 1] - pos[even], minlength=len(a))
+
+
+def _material_pieces(a: np.ndarray, b: np.ndarray, level: np.ndarray, u_lo: float, u_hi: float,
+                     tol: float) -> np.ndarray:
+    """Lengths of material along ``v = level[k]`` between the parts of slit ``k`` (all slits at once).
+
+    The gaps between one ring's consecutive inside runs; the end pieces (reaching ``u_lo`` or
+    ``u_hi``, within ``tol``) and empty gaps are left out.
+    """
+    ring, pos = _crossings(a, b, 1, level)
+    rank, count = _rank(ring, len(a))
+    j = np.flatnonzero((rank % 2 == 1) & (rank + 1 < count[ring]))
+    x0, x1 = pos[j], pos[j + 1]
+    keep = (x1 - x0 > 0) & (x0 > u_lo + tol) & (x1 < u_hi - tol)
+    return (x1 - x0)[keep]
+
+
+def _webs(polys: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+    """``distance(slit k, slit k + 1)`` for every adjacent pair, measured on the two polygons.
+
+    GEOS gets only the parts that can hold the closest points: with a reach ``M``, slit ``k`` is
+    clipped to ``v ≥ v_min(k+1) - M`` and slit ``k + 1`` to ``v ≤ v_max(k) + M``.  Two closest
+    points at distance ``d ≤ M`` lie in those parts, so the clipped distance ``d'`` (never below
+    ``d``) equals ``d`` whenever ``d' ≤ M``.  The first pass reaches the bounding boxes' axial gap
+    (or 0) plus 1e-3 of the slit height, which holds the plateaus' facing edges (the closest pair
+    of an undercut pattern); a pair it does not settle is clipped again with ``M = d'`` (so
+    ``d ≤ M``) plus that margin, and a clip left empty falls back to the whole polygons.
+    """
+    n = len(polys) - 1
+    if n < 1:
+        return np.empty(0)
+    top, bottom = bounds[:-1, 3], bounds[1:, 1]
+    margin = 1e-3 * (bounds[:-1, 3] - bounds[:-1, 1])
+    u_lo, u_hi = bounds[:, 0].min() - 1.0, bounds[:, 2].max() + 1.0
+    v_lo, v_hi = bounds[:, 1].min() - 1.0, bounds[:, 3].max() + 1.0
+
+    def clipped(pairs: np.ndarray, reach: np.ndarray) -> np.ndarray:
+        a = [shapely.clip_by_rect(polys[k], u_lo, bottom[k] - m, u_hi, v_hi) for k, m in zip(pairs, reach)]
+        b = [shapely.clip_by_rect(polys[k + 1], u_lo, v_lo, u_hi, top[k] + m) for k, m in zip(pairs, reach)]
+        return shapely.distance(np.array(a, dtype=object), np.array(b, dtype=object))
+
+    out = np.full(n, np.nan)
+    todo = np.arange(n)
+    reach = np.maximum(bottom - top, 0.0) + margin
+    d = clipped(todo, reach)
+    settled = d <= reach
+    out[settled] = d[settled]
+    again = np.flatnonzero(~settled & np.isfinite(d))
+    if len(again):
+        out[again] = clipped(again, d[again] + margin[again])
+    left = np.flatnonzero(~np.isfinite(out))
+    if len(left):
+        out[left] = shapely.distance(polys[left], polys[left + 1])
     return out
+
+
+@functools.lru_cache(maxsize=16)
+def _measure_tube(segment: Segment, which: str, chord: float) -> dict:
+    tube = segment.tube(which)
+    s = tube.slits
+    L = segment.length
+    w = wave(tube, L)
+    coords = _slit_coords(tube, L, chord)
+    ends = np.concatenate([coords[:, 1:], coords[:, :1]], axis=1)     # edge k: coords[:, k] -> ends[:, k]
+    polys = shapely.polygons(np.concatenate([coords, coords[:, :1]], axis=1))
+    exact = slit_contour(tube, L, 0)
+    edges = np.hypot(*(np.roll(exact.points, -1, axis=0) - exact.points).T)
+
+    # width along the vertical line u = π R_o, v = -1..L+1 (its inside runs, summed per slit)
+    widths = _inside_lengths(coords, ends, 0, math.pi * tube.R_o, -1.0, L + 1.0)
+    flank_gap = _flank_gap(polys[0], slit_centreline(tube, L, 0), s.d_s)
+    bounds = shapely.bounds(polys)
+    webs = _webs(polys, bounds)
+    centres = np.array([slit_centre(tube, L, k) for k in range(s.N)])
+    tol = 1e-9
+    # material along the plateau lines v_k ± d_h/2 between the slit's parts (the tenon necks)
+    necks = np.concatenate([_material_pieces(coords, ends, centres + side * (s.d_h / 2.0), w.u0 - 0.01, w.u1 + 0.01,
+                                             tol) for side in (-1.0, 1.0)])
+    u_min, v_min = bounds[:, 0].min(), bounds[:, 1].min()
+    u_max, v_max = bounds[:, 2].max(), bounds[:, 3].max()
+    spine_outer = u_min + (2.0 * math.pi * tube.R_o - u_max)
+    tree = shapely.STRtree(polys)
+    pairs = tree.query(polys, predicate="intersects")
+    touching = int(np.sum(pairs[0] < pairs[1]))
+    bad = ~shapely.is_valid(polys) | (shapely.get_num_interior_rings(polys) != 0)
+    return {
+        "slit_count": len(polys),
+        "slit_width_min": float(widths.min()),
+        "slit_width_max": float(widths.max()),
+        "web": float(webs.min()) if len(webs) else None,
+        "neck": float(necks.min()) if len(necks) else math.nan,
+        "spine_outer": float(spine_outer),
+        "spine_inner": float(spine_outer * tube.R_i / tube.R_o),
+        "u_min": float(u_min), "u_max": float(u_max), "v_min": float(v_min), "v_max": float(v_max),
+        "touching_pairs": touching,
+        "invalid_slits": [int(k) for k in np.flatnonzero(bad)],
+        "min_edge": float(edges.min()),
+        "area": float(polys[0].area),
+        "arc_residual": w.residual,
+        "flank_gap": flank_gap,
+    }
 
 
 def measure_tube(segment: Segment, which: str, chord: float = FAB_CHORD) -> dict:
@@ -81,54 +216,14 @@ def measure_tube(segment: Segment, which: str, chord: float = FAB_CHORD) -> dict
     pairs), ``neck`` (min material neck over all slits), ``spine_outer``, ``spine_inner``,
     ``u_min``, ``u_max``, ``v_min``, ``v_max`` (extent of all slits), ``touching_pairs``,
     ``invalid_slits``, ``min_edge`` (shortest edge of the exact contour), ``area`` (one slit).
-    """
-    tube = segment.tube(which)
-    s = tube.slits
-    L = segment.length
-    w = wave(tube, L)
-    polys = _slit_polygons(segment, which, chord)
-    exact = slit_contour(tube, L, 0)
-    edges = np.hypot(*(np.roll(exact.points, -1, axis=0) - exact.points).T)
 
-    u_mid = math.pi * tube.R_o
-    vline = LineString([(u_mid, -1.0), (u_mid, L + 1.0)])
-    widths = []
-    for p in polys:
-        seg = vline.intersection(p)
-        widths.append(seg.length)
-    flank_gap = _flank_gap(polys[0], slit_centreline(tube, L, 0), s.d_s)
-    webs = [polys[k].distance(polys[k + 1]) for k in range(len(polys) - 1)]
-    necks = []
-    tol = 1e-9
-    for k, p in enumerate(polys):
-        vk = slit_centre(tube, L, k)
-        for level in (vk - s.d_h / 2.0, vk + s.d_h / 2.0):
-            necks += _material_pieces(p, level, w.u0 - 0.01, w.u1 + 0.01, tol)
-    bounds = np.array([p.bounds for p in polys])
-    u_min, v_min = bounds[:, 0].min(), bounds[:, 1].min()
-    u_max, v_max = bounds[:, 2].max(), bounds[:, 3].max()
-    spine_outer = u_min + (2.0 * math.pi * tube.R_o - u_max)
-    tree = shapely.STRtree(polys)
-    pairs = tree.query(polys, predicate="intersects")
-    touching = int(np.sum(pairs[0] < pairs[1]))
-    invalid = [k for k, p in enumerate(polys)
-               if not p.is_valid or shapely.get_num_interior_rings(p) != 0]
-    return {
-        "slit_count": len(polys),
-        "slit_width_min": float(min(widths)),
-        "slit_width_max": float(max(widths)),
-        "web": float(min(webs)) if webs else None,
-        "neck": float(min(necks)) if necks else math.nan,
-        "spine_outer": float(spine_outer),
-        "spine_inner": float(spine_outer * tube.R_i / tube.R_o),
-        "u_min": float(u_min), "u_max": float(u_max), "v_min": float(v_min), "v_max": float(v_max),
-        "touching_pairs": touching,
-        "invalid_slits": invalid,
-        "min_edge": float(edges.min()),
-        "area": float(polys[0].area),
-        "arc_residual": w.residual,
-        "flank_gap": flank_gap,
-    }
+    Every slit's own polygon is measured, all slits at once: widths and necks from the crossings
+    of the polygon edges with the measuring lines (numpy over all slits), webs with GEOS on the
+    facing parts of each adjacent pair, validity and overlaps with shapely's array functions.
+    Memoised on ``(segment, which, chord)`` (the kerf and mode of a cut do not change the
+    polygons); callers get their own copy.
+    """
+    return copy.deepcopy(_measure_tube(segment, which, float(chord)))
 
 
 def _flank_gap(poly: Polygon, centreline: np.ndarray, width: float) -> float | None:

@@ -9,11 +9,17 @@ them run in threads: numpy and zlib release the GIL on large arrays.
   own export is 10× slower on these meshes.
 * **GLB** (glTF 2.0 binary) as the glTF spec asks: **metres, +Y up** — the tube frame (mm,
   axis z, outer spine at +x) is mapped by ``(x, y, z) mm → (x, z, −y) / 1000 m`` (a proper
-  rotation about x, then the unit), so the tube axis runs along +Y; one named node, mesh and
-  primitive per tube, a material per tube role (outer / inner, distinct colours, so a viewer shows
-  the nesting), float32 ``POSITION`` (the only position type glTF allows) with its
-  ``min``/``max``, ``uint32`` indices, a JSON chunk with sorted keys and no time or random
-  identifier.  :func:`read_mesh` maps a GLB back to the tube frame in mm.
+  rotation about x, then the unit), so the tube axis runs along +Y; one named node and one
+  named mesh per tube, a material per tube role (outer / inner, distinct colours, so a viewer
+  shows the nesting), float32 ``POSITION`` (the only position type glTF allows without an
+  extension) in one bufferView per tube, a JSON chunk with sorted keys and no time or random
+  identifier.  Indices are ``uint16`` (half the bytes of ``uint32``; a third off the file): a
+  tube of at most 65,535 vertices (every shipped tube) is one primitive; a larger one is split,
+  in its stored triangle order, into primitives whose ``POSITION`` accessors are windows of at
+  most 65,535 vertices into that one view (``byteOffset`` = first vertex × 12, the window's
+  ``min``/``max``; windows may overlap, no vertex is copied) with indices relative to the window
+  start.  A mesh with a triangle spanning more indices keeps one ``uint32`` primitive.
+  :func:`read_mesh` welds the primitives back into one mesh in the tube frame, mm.
 * **3MF** is written with the standard library: the XML rows formatted in numpy (3-digit lookup
   tables, dropped characters as NUL removed by ``bytes.translate``), the archive by ``zipfile``
   with fixed :class:`zipfile.ZipInfo` (1980-01-01, fixed order, deflate level 6 of the zlib that
@@ -42,16 +48,16 @@ from catr_fab.io.atomic import write_bytes
 
 __all__ = [
     "FORMATS",
+    "assembly_glb_bytes",
+    "from_gltf_frame",
+    "glb_bytes",
+    "mesh_bytes",
+    "parse_formats",
+    "read_mesh",
     "stl_bytes",
     "threemf_bytes",
-    "glb_bytes",
-    "assembly_glb_bytes",
-    "mesh_bytes",
     "to_gltf_frame",
-    "from_gltf_frame",
     "write_mesh",
-    "read_mesh",
-    "parse_formats",
     "write_robot_meshes",
 ]
 
@@ -193,17 +199,17 @@ def threemf_bytes(vertices: np.ndarray, faces: np.ndarray, name: str = "tube") -
     middle = "</vertices>\n<triangles>\n"
     tail = '</triangles>\n</mesh>\n</object>\n</resources>\n<build>\n<item objectid="1"/>\n</build>\n</model>\n'
     content_types = (
-        '<?xml version="1.0" encoding="UTF-8"?>\n'
-        '<Types xmlns="http://schemas.openxmlformats.org/package/2006/content-types">'
-        '<Default Extension="rels" ContentType="application/vnd.openxmlformats-package.relationships+xml"/>'
-        '<Default Extension="model" ContentType="application/vnd.ms-package.3dmanufacturing-3dmodel+xml"/>'
-        "</Types>\n").encode("utf-8")
+        b'<?xml version="1.0" encoding="UTF-8"?>\n'
+        b'<Types xmlns="http://schemas.openxmlformats.org/package/2006/content-types">'
+        b'<Default Extension="rels" ContentType="application/vnd.openxmlformats-package.relationships+xml"/>'
+        b'<Default Extension="model" ContentType="application/vnd.ms-package.3dmanufacturing-3dmodel+xml"/>'
+        b"</Types>\n")
     rels = (
-        '<?xml version="1.0" encoding="UTF-8"?>\n'
-        '<Relationships xmlns="http://schemas.openxmlformats.org/package/2006/relationships">'
-        '<Relationship Target="/3D/3dmodel.model" Id="rel0" '
-        'Type="http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel"/>'
-        "</Relationships>\n").encode("utf-8")
+        b'<?xml version="1.0" encoding="UTF-8"?>\n'
+        b'<Relationships xmlns="http://schemas.openxmlformats.org/package/2006/relationships">'
+        b'<Relationship Target="/3D/3dmodel.model" Id="rel0" '
+        b'Type="http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel"/>'
+        b"</Relationships>\n")
 
     model = b"".join([head.encode("utf-8"), *_vertex_blocks(V), middle.encode("ascii"), *_triangle_blocks(F),
                       tail.encode("ascii")])
@@ -257,21 +263,85 @@ def _role(name: str) -> str:
     return "inner" if name.endswith("inner") else "outer"
 
 
+#: Vertices one ``uint16``-indexed primitive may address: indices 0..65534, since glTF 2.0
+#: forbids the largest value of the index type (65535, the primitive-restart value) in indices.
+_U16_WINDOW = 65535
+_UINT16, _UINT32, _FLOAT = 5123, 5125, 5126
+
+
+def _u16_windows(F: np.ndarray, n: int):
+    """Windows ``(first triangle, end triangle, first vertex, end vertex)`` of ``uint16`` primitives.
+
+    Triangles are taken in their stored order; a window grows while its triangles' vertex
+    indices span fewer than :data:`_U16_WINDOW` values (the mesh builder stacks congruent cells
+    along z, so consecutive triangles use nearby indices).  ``None`` when some triangle alone spans
+    more (then the tube keeps ``uint32`` indices).  A mesh of at most 65,535 vertices is one window.
+    """
+    if n <= _U16_WINDOW:
+        return [(0, len(F), 0, n)]
+    lo = np.minimum(np.minimum(F[:, 0], F[:, 1]), F[:, 2])   # column by column: ~9x faster than axis=1
+    hi = np.maximum(np.maximum(F[:, 0], F[:, 1]), F[:, 2])
+    if not len(F) or int((hi - lo).max()) >= _U16_WINDOW:
+        return None
+    out, s, block = [], 0, 1 << 16
+    while s < len(F):
+        e = min(len(F), s + block)
+        cl = np.minimum.accumulate(lo[s:e])
+        ch = np.maximum.accumulate(hi[s:e])
+        over = np.flatnonzero(ch - cl >= _U16_WINDOW)
+        if not len(over) and e < len(F):        # the window may reach past this block: look further
+            block *= 2
+            continue
+        k = int(over[0]) if len(over) else e - s  # triangles in this window
+        out.append((s, s + k, int(cl[k - 1]), int(ch[k - 1]) + 1))
+        s += k
+    return out
+
+
+def _bounds(cols: np.ndarray) -> tuple[list, list]:
+    """``min`` / ``max`` of positions given as three contiguous rows (x, y, z): fast reductions."""
+    if not cols.shape[1]:
+        return [0.0] * 3, [0.0] * 3
+    return [float(c) for c in cols.min(axis=1)], [float(c) for c in cols.max(axis=1)]
+
+
 def _glb_part(vertices: np.ndarray, faces: np.ndarray) -> dict:
-    """The binary payload of one glTF mesh: float32 positions (m, +Y up), uint32 indices, bounds."""
+    """The binary payload of one glTF mesh: float32 positions (m, +Y up), indices, primitives.
+
+    ``primitives`` lists, per glTF primitive, the window of the positions its ``POSITION``
+    accessor covers (first vertex, count, bounds) and the slice of the index bytes it uses; the
+    indices are ``uint16`` relative to the window start (``index_type`` 5123), or ``uint32`` in
+    one primitive when :func:`_u16_windows` finds no windows (5125).
+    """
     pos = np.ascontiguousarray(to_gltf_frame(vertices), dtype="<f4")
-    F = np.asarray(faces, dtype=np.int64)
+    F = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     if len(F) and (F.min() < 0 or F.max() >= len(pos) or len(pos) >= 2**32):
         raise InputError("GLB: a face refers to a vertex that does not exist")
-    idx = np.ascontiguousarray(F, dtype="<u4")
-    return {"positions": pos.tobytes(), "indices": idx.tobytes(), "vertices": int(len(pos)),
-            "index_count": int(idx.size),
-            "min": [float(c) for c in pos.min(axis=0)] if len(pos) else [0.0] * 3,
-            "max": [float(c) for c in pos.max(axis=0)] if len(pos) else [0.0] * 3}
+    windows = _u16_windows(F, len(pos))
+    cols = np.ascontiguousarray(pos.T)
+    prims, chunks, at = [], [], 0
+    if windows is None:
+        chunks.append(np.ascontiguousarray(F, dtype="<u4").tobytes())
+        lo, hi = _bounds(cols)
+        prims.append({"first_vertex": 0, "vertices": len(pos), "min": lo, "max": hi,
+                      "index_offset": 0, "index_count": int(F.size)})
+    for t0, t1, v0, v1 in windows or ():
+        chunks.append(np.ascontiguousarray(F[t0:t1] - v0, dtype="<u2").tobytes())
+        lo, hi = _bounds(cols[:, v0:v1])
+        prims.append({"first_vertex": v0, "vertices": v1 - v0, "min": lo, "max": hi,
+                      "index_offset": at, "index_count": 3 * (t1 - t0)})
+        at += len(chunks[-1])
+    return {"positions": pos.tobytes(), "indices": b"".join(chunks), "vertices": len(pos),
+            "index_type": _UINT32 if windows is None else _UINT16, "primitives": prims}
 
 
 def _glb_from_parts(items) -> bytes:
-    """GLB of ``items`` = [(name, part, dz)]: one node per item, translated by ``dz`` (mm) along the tube axis."""
+    """GLB of ``items`` = [(name, part, dz)]: one node per item, translated by ``dz`` (mm) along the tube axis.
+
+    Per tube: one positions bufferView (``byteStride`` 12, as a view shared by several accessors
+    must declare) and one index bufferView, each padded to 4 bytes; per primitive a ``POSITION``
+    accessor windowing the positions (``byteOffset`` = first vertex × 12) and an index accessor.
+    """
     chunks, views, accessors, meshes, nodes = [], [], [], [], []
     roles = sorted({_role(name) for name, _, _ in items}, key=("outer", "inner").index)
     materials = [{"name": f"{role} tube", "doubleSided": False,
@@ -279,20 +349,29 @@ def _glb_from_parts(items) -> bytes:
                                            "roughnessFactor": 0.35}} for role in roles]
     offset = 0
     for k, (name, part, dz) in enumerate(items):
-        for data, target in ((part["positions"], 34962), (part["indices"], 34963)):
-            views.append({"buffer": 0, "byteOffset": offset, "byteLength": len(data), "target": target})
+        for data, extra in ((part["positions"], {"target": 34962, "byteStride": 12}),
+                            (part["indices"], {"target": 34963})):
+            views.append({"buffer": 0, "byteOffset": offset, "byteLength": len(data), **extra})
             chunks.append(data)
             offset += len(data)
             pad = -len(data) % 4
             if pad:
                 chunks.append(b"\0" * pad)
                 offset += pad
-        accessors.append({"bufferView": 2 * k, "componentType": 5126, "count": part["vertices"], "type": "VEC3",
-                          "min": part["min"], "max": part["max"]})
-        accessors.append({"bufferView": 2 * k + 1, "componentType": 5125, "count": part["index_count"],
-                          "type": "SCALAR"})
-        meshes.append({"name": name, "primitives": [{"attributes": {"POSITION": 2 * k}, "indices": 2 * k + 1,
-                                                     "mode": 4, "material": roles.index(_role(name))}]})
+        primitives = []
+        for p in part["primitives"]:
+            pos_acc = {"bufferView": 2 * k, "componentType": _FLOAT, "count": p["vertices"], "type": "VEC3",
+                       "min": p["min"], "max": p["max"]}
+            idx_acc = {"bufferView": 2 * k + 1, "componentType": part["index_type"], "count": p["index_count"],
+                       "type": "SCALAR"}
+            if p["first_vertex"]:
+                pos_acc["byteOffset"] = 12 * p["first_vertex"]
+            if p["index_offset"]:
+                idx_acc["byteOffset"] = p["index_offset"]
+            accessors += [pos_acc, idx_acc]
+            primitives.append({"attributes": {"POSITION": len(accessors) - 2}, "indices": len(accessors) - 1,
+                               "mode": 4, "material": roles.index(_role(name))})
+        meshes.append({"name": name, "primitives": primitives})
         node = {"name": name, "mesh": k}
         if dz:
             node["translation"] = [0.0, float(dz) * GLTF_SCALE, 0.0]
@@ -389,11 +468,24 @@ def _read_binary_stl(data: bytes, path: Path):
     return V, inv.reshape(-1, 3).astype(np.int64)
 
 
+def _weld_equal(V: np.ndarray, F: np.ndarray):
+    """Merge bitwise-equal vertices, keeping the first occurrences in their order (a mesh
+    without repeats comes back unchanged)."""
+    keys = np.ascontiguousarray(V, dtype=np.float64).view(np.dtype((np.void, 24))).reshape(-1)
+    _uniq, first, inv = np.unique(keys, return_index=True, return_inverse=True)
+    order = np.argsort(first, kind="stable")
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return V[first[order]], rank[inv.reshape(-1)][F]
+
+
 def read_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     """Vertices (n, 3) and faces (m, 3) of a mesh file (STL, 3MF, GLB/glTF, OBJ, PLY, OFF…).
 
     STL stores each triangle's corners separately; they are welded where they are bitwise
-    equal (trimesh's loader).  A multi-mesh scene (GLB) is concatenated in its world frame.
+    equal (trimesh's loader).  A multi-mesh scene (GLB) is concatenated in its world frame, and
+    its bitwise-equal vertices are welded too (our GLB splits a large tube into primitives whose
+    vertex windows overlap), so a tube reads back as one closed mesh.
 
     Raises
     ------
@@ -418,8 +510,11 @@ def read_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
             raise InputError(f"mesh file {str(path)!r}: cannot be read ({type(exc).__name__}: {exc})") from None
         V = np.asarray(loaded.vertices, dtype=float)
         F = np.asarray(loaded.faces, dtype=np.int64)
-        if path.suffix.lower() in (".glb", ".gltf"):
-            V = from_gltf_frame(V)     # glTF is metres, +Y up; the tube frame is mm, axis z
+        if path.suffix.lower() in (".glb", ".gltf") and len(F):
+            # a tube written as several windowed primitives comes back with the vertices shared by
+            # overlapping windows repeated: weld them, then glTF (m, +Y up) → tube frame (mm, axis z)
+            V, F = _weld_equal(V, F)
+            V = from_gltf_frame(V)
         if path.suffix.lower() == ".stl" and len(F):
             # weld bitwise-equal corners (an STL has no shared vertices)
             V, inv = np.unique(V, axis=0, return_inverse=True)
@@ -499,7 +594,7 @@ def write_robot_meshes(robot, out: str | Path, *, formats=FORMATS, chord: float 
         meshes[m.name] = m
         parts[m.name] = part
         files.extend(written)
-        tubes.append({"name": m.name, "triangles": m.n_triangles, "vertices": int(len(m.vertices)),
+        tubes.append({"name": m.name, "triangles": m.n_triangles, "vertices": len(m.vertices),
                       "segments_per_turn": m.segments_per_turn, "chord": m.chord,
                       "angular_step": m.info["angular_step_max"], "genus": m.genus, "mesh_seconds": round(dt, 4)})
     place = assembly_placement(robot)

@@ -2,10 +2,10 @@
 
 A solve takes seconds per tube; a rebuild of an unchanged design must not repeat it.  Each tube
 is cached on its own, keyed by the sha256 of what its unit cell depends on — its radii, slit
-parameters and ``E``, Poisson's ratio, the patterned length, the cell kind, the mesh level, the
+parameters but the slit count and ``E``, Poisson's ratio, the cell kind, the mesh level, the
 FE method's version (:data:`~catr_fab.physics.fe.stiffness.FE_VERSION`) and the versions of gmsh
 and scikit-fem — and of nothing else: renaming a segment, changing a land length or the other
-segment re-solves nothing.  Per key, ``<key>.json`` holds the record and ``<key>.npz`` the strain
+segment, or lengthening it with the same pitch (more slits), re-solves nothing.  Per key, ``<key>.json`` holds the record and ``<key>.npz`` the strain
 map of the finest mesh, both written atomically.
 
 Where: ``cache_dir`` when given; else ``$CATR_FAB_CACHE``; else ``$XDG_CACHE_HOME/catr_fab/stiffness``;
@@ -61,7 +61,11 @@ def tube_key(tube: Tube, length: float, level: str, kind: str = "cut") -> str:
 
     slits = asdict(tube.slits)
     slits.pop("table1_waivers", None)
-    data = {"fe": FE_VERSION, "kind": kind, "level": asdict(LEVELS[level]), "length": float(length),
+    # The cell is one pitch d_s + d_g around slit 0: neither the number of slits nor the patterned
+    # length L = N (d_s + d_g) changes it (``length`` is kept in the signature for the solver's
+    # sake), so a longer segment with the same slits reads the same record.
+    slits.pop("N", None)
+    data = {"fe": FE_VERSION, "kind": kind, "level": asdict(LEVELS[level]),
             "od": tube.od, "id": tube.id, "E": tube.material.E, "nu": poisson(tube.material)[0],
             "slits": slits, "versions": _versions()}
     text = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
@@ -161,11 +165,14 @@ def stiffness_report(robot: Robot, level: str = "default", cache_dir=None, progr
 
     Plain data and one SVG string: the strain map of the cell of the tube that strains most at
     its push lock, the convergence table, the strain check at each lock, Table IV with the FE
-    stiffness beside the measurements, the paper's reading and the fitted value, and the
+    stiffness beside the measurements, the paper's reading and the fitted value (when the first
+    segment is the one Table IV measured, else ``None``), and the
     actuator force to reach each lock beside the paper's force gauge.
     """
+    from catr_fab.io.design_toml import is_bench_segment
     from catr_fab.physics.fe.summary import stiffness_json
     from catr_fab.validation.stiffness import report_data
 
     recs = stiffness_records(robot, level, cache_dir, progress)
-    return report_data(robot, stiffness_json(robot, recs, level), {n: r["_map"] for n, r in recs.items()})
+    return report_data(robot, stiffness_json(robot, recs, level), {n: r["_map"] for n, r in recs.items()},
+                       table_iv=is_bench_segment(robot.segments[0]))

@@ -220,11 +220,11 @@ def stage_verification(ctx: BuildContext) -> list[Path]:
     ctx.results["workspace"] = ws
     ctx.results["workspace_points"] = P  # the report draws these; not written to any file
     statics = None
-    from catr_fab.io.design_toml import load_design
+    from catr_fab.io.design_toml import is_bench_segment
 
     # Table IV was measured on the paper's proximal segment only: compare when this design's
-    # proximal segment is that one (whatever the design is called).
-    if ctx.robot.segments[0] == load_design(None).segments[0]:
+    # proximal segment is that one.
+    if is_bench_segment(ctx.robot.segments[0]):
         rows = table_iv_fast(ctx.robot.segments[0], TABLE_IV_EI_FIT, mode="force")
         statics = {"table_iv": rows, "EI_fit": TABLE_IV_EI_FIT, "mode": "force-held F_A, elastica",
                    "columns": table_iv_models(ctx.robot.segments[0], TABLE_IV_EI_FIT),

@@ -22,7 +22,7 @@ import numpy as np
 
 from catr_fab.design.model import Robot
 from catr_fab.errors import CatrFabError
-from catr_fab.physics.statics import TABLE_IV_EI_FIT, SegmentStatics, table_iv_fast
+from catr_fab.physics.statics import TABLE_IV, TABLE_IV_EI_FIT, SegmentStatics, table_iv_fast
 from catr_fab.validation.paper import FORCE_GAUGE_RANGE_N
 
 __all__ = ["strain_checks", "table_iv_columns", "lock_forces", "convergence_table", "strain_map_svg",
@@ -76,8 +76,7 @@ def table_iv_columns(robot: Robot, result: dict) -> dict:
     """
     segment = robot.segments[0]
     seg = next(s for s in result["segments"] if s["name"] == segment.name)
-    rows = [{"Dp": r["Dp"], "load_g": r["load_g"], "measured": r["measured"]}
-            for r in table_iv_fast(segment, TABLE_IV_EI_FIT)]
+    rows = [{"Dp": D, "load_g": g, "measured": m} for D, loads in TABLE_IV.items() for g, m in loads.items()]
     measured = np.array([r["measured"] for r in rows])
     columns = [
         _column(segment, "FE (this model, no fitting)", seg["EI_bend"], measured),
@@ -169,10 +168,11 @@ def strain_map_svg(strain_map: dict, tube: dict, kappa: float, limit: float, tit
     return text[text.find("<svg"):]
 
 
-def report_data(robot: Robot, result: dict, maps: dict[str, dict]) -> dict:
+def report_data(robot: Robot, result: dict, maps: dict[str, dict], *, table_iv: bool = True) -> dict:
     """Everything the report's stiffness section shows (see the module docstring).
 
     ``result``: the ``stiffness`` JSON of all tubes; ``maps``: the strain maps by tube name.
+    ``table_iv``: whether the first segment is the one Table IV measured (else that key is ``None``).
     The picture is of the tube whose FE strain at its segment's push lock is largest.
     """
     checks = strain_checks(result)
@@ -194,7 +194,7 @@ def report_data(robot: Robot, result: dict, maps: dict[str, dict]) -> dict:
                                          "closed_forms")} for s in result["segments"]],
         "convergence": convergence_table(result),
         "strain_checks": checks,
-        "table_iv": table_iv_columns(robot, result),
+        "table_iv": table_iv_columns(robot, result) if table_iv else None,
         "forces": lock_forces(result),
         "strain_map": {"tube": name, "kappa": kappa, "svg": strain_map_svg(maps[name], tube, kappa, worst["limit"], title)},
     }
