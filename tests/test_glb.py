@@ -94,8 +94,13 @@ def _check_file(data: bytes, V: np.ndarray, F: np.ndarray, tmp_path, name: str):
         if ctype == 5123:
             assert len(pos) <= _U16_WINDOW and idx.max() < 65535
         tris.append(pos[idx].reshape(-1, 3))
-    # the windows' triangles are the tube's triangles, in the stored order, corner by corner
-    np.testing.assert_array_equal(np.vstack(tris), pos_all[np.asarray(F)].reshape(-1, 3))
+    # the windows' triangles are the tube's triangles (the positions view may hold them renumbered
+    # along the axis, :func:`catr_fab.io.meshfiles._local_order`), each with its winding
+    got = np.vstack(tris).reshape(-1, 3, 3)
+    Vg, Fg = np.unique(got.reshape(-1, 3), axis=0, return_inverse=True)
+    assert _same_triangles(Vg.astype(np.float64), Fg.reshape(-1, 3),
+                           to_gltf_frame(V).astype("<f4").astype(np.float64), np.asarray(F))
+    assert len(pos_all) == len(V)
     path = tmp_path / f"{name}.glb"
     path.write_bytes(data)
     Vr, Fr = read_mesh(path)
@@ -131,14 +136,29 @@ def test_large_tube_is_split_into_uint16_windows(paper_robot, tmp_path):
     assert all(a.get("byteOffset", 0) % 12 == 0 for a in tree["accessors"] if a["type"] == "VEC3")
 
 
-def test_a_triangle_spanning_more_than_a_window_falls_back_to_uint32(paper_robot, tmp_path):
+def test_vertices_far_apart_in_the_numbering_are_renumbered_along_the_axis(paper_robot, tmp_path):
+    """The builder numbers the inner copies after the outer vertices, and a shuffled numbering
+    is worse: either way triangles span more than a window, and the writer renumbers the
+    vertices along the tube axis so that uint16 windows still hold them."""
     m = tube_mesh(paper_robot.segments[1], "inner", chord=4e-4)
     perm = np.random.default_rng(0).permutation(len(m.vertices))    # same tube, vertices shuffled
     V = np.empty_like(m.vertices)
     V[perm] = m.vertices
     F = perm[np.asarray(m.faces)]
     assert int((F.max(axis=1) - F.min(axis=1)).max()) >= _U16_WINDOW
-    tree, prims = _check_file(glb_bytes(V, F, m.name), V, F, tmp_path, m.name)
+    data = glb_bytes(V, F, m.name)
+    _tree, prims = _check_file(data, V, F, tmp_path, m.name)
+    assert len(prims) > 1 and {c for _, _, c in prims} == {5123}
+    assert data == glb_bytes(V, F, m.name)
+
+
+def test_a_triangle_spanning_more_than_a_window_along_the_axis_keeps_uint32(tmp_path):
+    """A triangle that spans more than 65,535 vertices even in axial order: one uint32 primitive."""
+    n = 70_000
+    z = np.arange(n, dtype=float)
+    V = np.column_stack([np.cos(z), np.sin(z), z])
+    F = np.array([[0, 1, n - 1], [1, 2, n - 1]])
+    tree, prims = _check_file(glb_bytes(V, F, "long"), V, F, tmp_path, "long")
     assert len(prims) == 1 and prims[0][2] == 5125
     assert tree["accessors"][0]["count"] == len(V)
 

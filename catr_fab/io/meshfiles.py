@@ -18,7 +18,8 @@ them run in threads: numpy and zlib release the GIL on large arrays.
   in its stored triangle order, into primitives whose ``POSITION`` accessors are windows of at
   most 65,535 vertices into that one view (``byteOffset`` = first vertex × 12, the window's
   ``min``/``max``; windows may overlap, no vertex is copied) with indices relative to the window
-  start.  A mesh with a triangle spanning more indices keeps one ``uint32`` primitive.
+  start.  A mesh with a triangle spanning more indices is first renumbered along the tube
+  axis (:func:`_local_order`), and keeps one ``uint32`` primitive only if that does not help.
   :func:`read_mesh` welds the primitives back into one mesh in the tube frame, mm.
 * **3MF** is written with the standard library: the XML rows formatted in numpy (3-digit lookup
   tables, dropped characters as NUL removed by ``bytes.translate``), the archive by ``zipfile``
@@ -305,6 +306,23 @@ def _bounds(cols: np.ndarray) -> tuple[list, list]:
     return [float(c) for c in cols.min(axis=1)], [float(c) for c in cols.max(axis=1)]
 
 
+def _local_order(pos: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The same mesh with its vertices in order along the tube axis (glTF ``y``), then its
+    triangles in order of their first vertex, so that every triangle uses nearby indices.
+
+    The builder numbers the outer surface's vertices first and the inner copies after them, so a
+    wall triangle spans half the mesh; a tube of more than 2 × 65,535 vertices (six times the
+    paper's slits) then fits no ``uint16`` window.  Sorted along the axis, a triangle spans one
+    pitch of vertices.  Stable sorts keep the bytes deterministic.
+    """
+    order = np.argsort(pos[:, 1], kind="stable")
+    new = np.empty(len(order), dtype=np.int64)
+    new[order] = np.arange(len(order))
+    G = new[F]
+    first = np.minimum(np.minimum(G[:, 0], G[:, 1]), G[:, 2])
+    return np.ascontiguousarray(pos[order]), G[np.argsort(first, kind="stable")]
+
+
 def _glb_part(vertices: np.ndarray, faces: np.ndarray) -> dict:
     """The binary payload of one glTF mesh: float32 positions (m, +Y up), indices, primitives.
 
@@ -318,6 +336,9 @@ def _glb_part(vertices: np.ndarray, faces: np.ndarray) -> dict:
     if len(F) and (F.min() < 0 or F.max() >= len(pos) or len(pos) >= 2**32):
         raise InputError("GLB: a face refers to a vertex that does not exist")
     windows = _u16_windows(F, len(pos))
+    if windows is None:
+        pos, F = _local_order(pos, F)
+        windows = _u16_windows(F, len(pos))
     cols = np.ascontiguousarray(pos.T)
     prims, chunks, at = [], [], 0
     if windows is None:
