@@ -95,7 +95,7 @@ def _check_file(data: bytes, V: np.ndarray, F: np.ndarray, tmp_path, name: str):
             assert len(pos) <= _U16_WINDOW and idx.max() < 65535
         tris.append(pos[idx].reshape(-1, 3))
     # the windows' triangles are the tube's triangles (the positions view may hold them renumbered
-    # along the axis, :func:`catr_fab.io.meshfiles._local_order`), each with its winding
+    # along the axis, :func:`catr_fab.io.gltf._local_order`), each with its winding
     got = np.vstack(tris).reshape(-1, 3, 3)
     Vg, Fg = np.unique(got.reshape(-1, 3), axis=0, return_inverse=True)
     assert _same_triangles(Vg.astype(np.float64), Fg.reshape(-1, 3),

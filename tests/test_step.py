@@ -18,7 +18,7 @@ import pytest
 from catr_fab.cli import main
 from catr_fab.errors import GeometryError
 from catr_fab.fabrication import pattern
-from catr_fab.io import step
+from catr_fab.io import step, step_files
 from catr_fab.io.design_toml import load_design
 from catr_fab.mesh import brep
 from catr_fab.mesh.brep_check import (
@@ -92,7 +92,7 @@ def small_design(tmp_path_factory):
 def small_build(small_design, tmp_path_factory):
     out = tmp_path_factory.mktemp("small-step")
     robot = load_design(small_design)
-    files, summary = step.write_step(robot, out, workers=2)
+    files, summary = step_files.write_step(robot, out, workers=2)
     return robot, out, files, summary
 
 
@@ -307,13 +307,13 @@ def test_write_step_small_design(small_build, gmsh_session):
 def test_step_bytes_are_deterministic(small_design, small_build, tmp_path, monkeypatch):
     robot, _out, files, _summary = small_build
     monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
-    again, _ = step.write_step(robot, tmp_path / "serial", workers=1, check=False)
+    again, _ = step_files.write_step(robot, tmp_path / "serial", workers=1, check=False)
     for a, b in zip(files, again):
         assert a.read_bytes() == b.read_bytes(), a.name
     head = files[0].read_text("ascii").split("DATA;")[0]
     assert f"'{files[0].name}','{step.TIME_STAMP}'" in head
     monkeypatch.setenv("SOURCE_DATE_EPOCH", "1700000000")
-    stamped, _ = step.write_step(robot, tmp_path / "stamped", workers=1, check=False)
+    stamped, _ = step_files.write_step(robot, tmp_path / "stamped", workers=1, check=False)
     a, b = files[0].read_text("ascii"), stamped[0].read_text("ascii")
     assert "2023-11-14T22:13:20" in b and a.replace(step.TIME_STAMP, "2023-11-14T22:13:20") == b
 
@@ -329,7 +329,7 @@ def test_cli_step(small_design, tmp_path, capsys):
 
 
 def test_paper_design_files_read_back(paper_robot, tmp_path, gmsh_session):
-    files, summary = step.write_step(paper_robot, tmp_path)
+    files, summary = step_files.write_step(paper_robot, tmp_path)
     for t, path in zip(summary["tubes"], files):
         assert t["passed"] is True, t
         (_name, volume, _box), = gmsh_volumes(gmsh_session, path)

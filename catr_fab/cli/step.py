@@ -10,7 +10,7 @@ __all__ = ["cmd_step", "register"]
 
 
 def cmd_step(args) -> int:
-    from catr_fab.io.step import write_step
+    from catr_fab.io.step_files import write_step
 
     robot = load(args)
     names = tuple(f"{seg.name}-{which}.step" for seg, which, _ in robot.tubes()) + ("assembly.step",)
@@ -19,7 +19,7 @@ def cmd_step(args) -> int:
         from catr_fab.errors import InputError
 
         raise InputError(f"--workers = {args.workers}: must be at least 1")
-    files, summary = write_step(robot, out, check=not args.no_check, workers=args.workers)
+    files, summary = write_step(robot, out, check=not args.no_check, workers=args.workers, cache=not args.no_cache)
     passed = all(t["passed"] is not False for t in summary["tubes"])
     if args.json:
         emit_json({"design": robot.name, "files": [str(f) for f in files], **summary})
@@ -30,7 +30,7 @@ def cmd_step(args) -> int:
             if t["valid"] is None:
                 lines.append(f"  {t['file']}: {t['bytes'] / 1e6:.1f} MB (not checked)")
                 continue
-            verdict = "PASS" if t["passed"] else "FAIL"
+            verdict = ("PASS" if t["passed"] else "FAIL") + (" (cached)" if t.get("cached") else "")
             lines.append(f"  {t['file']}: {verdict}  valid {t['valid']}, {t['solids']} solid, "
                          f"volume {t['volume']:.9g} mm³ ({t['relative_error']:+.1e} vs analytic), "
                          f"{t['through_holes']} through-holes, {t['bytes'] / 1e6:.1f} MB")
@@ -48,6 +48,9 @@ def register(sub) -> None:
     sp.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
     sp.add_argument("--no-check", action="store_true",
                     help="skip the checks of the solids (BRepCheck, volume, through-holes, bounding box)")
+    sp.add_argument("--no-cache", action="store_true",
+                    help="build, write and check every tube anew (default: a tube whose solid and code are unchanged "
+                         "is read from the STEP cache, $CATR_FAB_CACHE/step or ~/.cache/catr_fab/step)")
     sp.add_argument("--workers", type=int, default=2, metavar="N",
                     help="processes that build, check and write the tubes (default 2)")
     sp.add_argument("--strict", action="store_true", help="exit 1 when a check fails")

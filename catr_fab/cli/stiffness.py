@@ -107,7 +107,7 @@ def register(sub) -> None:
                     help="solve the same tubes uncut and compare with E·π/4·(R_o⁴-R_i⁴), E·A and G·J (the solver's check)")
     sp.add_argument("-o", "--output", metavar="DIR", help="also write stiffness.json into DIR")
     sp.add_argument("--cache", metavar="DIR",
-                    help="cache folder (default $CATR_FAB_CACHE, else ~/.cache/catr_fab/stiffness)")
+                    help="cache folder (default $CATR_FAB_CACHE/stiffness, else ~/.cache/catr_fab/stiffness)")
     sp.add_argument("--no-cache", action="store_true", help="solve without reading or writing the cache")
     sp.add_argument("--json", action="store_true", help="print the stiffness JSON (docs/model.md §8)")
     sp.add_argument("--quiet", action="store_true", help="no progress bar")

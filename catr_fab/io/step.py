@@ -24,6 +24,7 @@ for the same design on every machine:
   ``ITEM_DEFINED_TRANSFORMATION``.
 
 Reading back: :func:`read_step` (OCP ``STEPControl_Reader``); tests also read every file with gmsh.
+Writing a design's files (workers, checks, the cache): :mod:`catr_fab.io.step_files`.
 """
 
 from __future__ import annotations
@@ -39,8 +40,10 @@ __all__ = [
     "TIME_STAMP",
     "UNCERTAINTY",
     "BrepBlock",
+    "assembly_chunks",
     "assembly_step",
     "brep_block",
+    "part_chunks",
     "part_step",
     "read_step",
     "step_real",
@@ -401,10 +404,10 @@ class _Structure:
 
 def part_step(block: BrepBlock, file_name: str, *, system: str = "catr-fab") -> str:
     """A STEP file holding one named part: the solid of ``block`` (mm)."""
-    return "".join(_part_chunks(block, file_name, system))
+    return "".join(part_chunks(block, file_name, system))
 
 
-def _part_chunks(block: BrepBlock, file_name: str, system: str = "catr-fab"):
+def part_chunks(block: BrepBlock, file_name: str, system: str = "catr-fab"):
     s = _Structure()
     _, pds = s.product(block.name)
     s.brep_representation(pds, block.solid_id)
@@ -420,10 +423,10 @@ def assembly_step(name: str, parts: list[tuple[BrepBlock, float]], file_name: st
     The blocks must have disjoint id ranges (number them consecutively from
     :data:`FIRST_BLOCK_ID`); each part keeps its own product and name.
     """
-    return "".join(_assembly_chunks(name, parts, file_name, system))
+    return "".join(assembly_chunks(name, parts, file_name, system))
 
 
-def _assembly_chunks(name: str, parts: list[tuple[BrepBlock, float]], file_name: str, system: str = "catr-fab"):
+def assembly_chunks(name: str, parts: list[tuple[BrepBlock, float]], file_name: str, system: str = "catr-fab"):
     s = _Structure()
     root_pd, root_pds = s.product(name)
     placements = []
@@ -464,143 +467,3 @@ def read_step(path: str | Path):
     if reader.TransferRoots() == 0:
         raise ValueError(f"STEP file {str(path)!r}: no shape transferred")
     return reader.OneShape()
-
-
-# --------------------------------------------------------------------------- the build stage
-
-#: Entities per contour segment and slit, measured 29 on the paper's tubes; the id range kept
-#: for a tube's block is three times this estimate (a larger block is renumbered, see below).
-_ENTITIES_PER_SEGMENT = 30
-
-
-def _tube_job(args):
-    """Build one tube's solid, its entity block and (optionally) its checks (worker process)."""
-    import time as _time
-
-    from catr_fab.mesh.brep import tube_solid
-    from catr_fab.mesh.brep_check import check_solid
-
-    segment, which, first_id, check = args
-    t = _time.perf_counter()
-    ts = tube_solid(segment, which)
-    built = _time.perf_counter() - t
-    block = brep_block(ts.shape, ts.name, first_id)
-    written = _time.perf_counter() - t - built
-    checks = check_solid(ts) if check else {"volume_analytic": ts.volume_analytic}
-    return block, checks, {"build": built, "write": written, "check": _time.perf_counter() - t - built - written}
-
-
-def _map(jobs, workers: int):
-    """Run ``_tube_job`` over ``jobs``: in ``workers`` forked processes when that helps, else here.
-
-    OCP holds the GIL, so threads would not help; a forked child starts with the design already
-    loaded.  Results come back in the order of ``jobs``.
-    """
-    import multiprocessing as mp
-
-    if workers > 1 and len(jobs) > 1 and "fork" in mp.get_all_start_methods():
-        from concurrent.futures import ProcessPoolExecutor
-
-        # Largest first, so that two workers finish close together.
-        order = sorted(range(len(jobs)), key=lambda i: -jobs[i][4])
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=mp.get_context("fork")) as ex:
-            futures = {i: ex.submit(_tube_job, jobs[i][:4]) for i in order}
-            return [futures[i].result() for i in range(len(jobs))]
-    return [_tube_job(j[:4]) for j in jobs]
-
-
-def _write_chunks(path: Path, chunks, durable: bool) -> Path:
-    """Write ASCII ``chunks`` to ``path`` without joining them (an assembly can be 100s of MB).
-
-    ``durable``: atomically (:func:`catr_fab.io.atomic.write_chunks`); else straight to ``path``.
-    """
-    if not durable:
-        with open(path, "w", encoding="ascii", newline="\n") as fh:
-            fh.writelines(chunks)
-        return path
-    from catr_fab.io.atomic import write_chunks
-
-    return write_chunks(path, (c.encode("ascii") for c in chunks))
-
-
-def write_step(robot, out: str | Path, *, check: bool = True, assembly: bool = True, workers: int = 2,
-               durable: bool = True):
-    """Write ``<segment>-<tube>.step`` for every tube and ``assembly.step`` (issue 14; docs/model.md §8).
-
-    Each tube is one named solid in its tube frame (docs/model.md §1.4), mm; the assembly places
-    them as ``assembly.glb`` does (:func:`catr_fab.mesh.assembly.assembly_placement`, along ``z``).
-    ``check`` adds the solid's checks (:func:`catr_fab.mesh.brep_check.check_solid`: ``BRepCheck``,
-    solid count, volume against the closed form, through-holes, bounding box) to the summary;
-    without it those keys are ``None`` (``volume_analytic`` is always there).  ``assembly=False``
-    leaves ``assembly.step`` out (it is as large as all the tube files together).  The tubes are
-    built, checked and serialised in ``workers`` processes.  ``durable=False`` writes plain files
-    instead of atomic, fsynced ones (for a folder that is itself swapped into place when complete).
-
-    Returns ``(files, summary)``: the written paths and the docs/model.md §8 ``step`` dict
-    ``{"tubes": [{"name", "file", "valid", "solids", "volume", "volume_analytic",
-    "relative_error", "through_holes", "passed", "details", "bytes", "seconds"}],
-    "assembly": {"file", "name", "parts", "placement_z", "bytes"} or None, "units": "mm", ...}``.
-    """
-    from catr_fab.fabrication import pattern
-    from catr_fab.mesh.assembly import assembly_placement
-    from catr_fab.mesh.brep import CURVE_TOL, preload
-
-    t0 = time.perf_counter()
-    preload()
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    tubes = list(robot.tubes())
-    jobs, first = [], FIRST_BLOCK_ID
-    for seg, which, tube in tubes:
-        segments = len(pattern.slit_contour(tube, seg.length, 0).points) if tube.slits.N else 0
-        estimate = _ENTITIES_PER_SEGMENT * tube.slits.N * segments + 1000
-        jobs.append((seg, which, first, check, estimate))
-        first += 3 * estimate
-    results = _map(jobs, workers)
-    # A block that outgrew its id range would collide with the next one in the assembly:
-    # renumber it here (never happens on the measured designs; costs one more serialisation).
-    blocks = []
-    nxt = FIRST_BLOCK_ID
-    for (seg, which, *_), (block, _c, _s) in zip(jobs, results):
-        if block.text and int(block.text[1:block.text.index("=")]) < nxt:
-            from catr_fab.mesh.brep import tube_solid
-
-            block = brep_block(tube_solid(seg, which).shape, block.name, nxt)
-        blocks.append(block)
-        nxt = block.next_id
-
-    def put(path: Path, chunks) -> Path:
-        return _write_chunks(path, chunks, durable)
-
-    from catr_fab import __version__
-
-    system = f"catr-fab {__version__}"
-
-    files, rows = [], []
-    for block, (_b, checks, secs) in zip(blocks, results):
-        name = f"{block.name}.step"
-        files.append(put(out / name, _part_chunks(block, name, system)))
-        row = {"name": block.name, "file": name}
-        keys = ("valid", "solids", "volume", "volume_analytic", "relative_error", "through_holes", "passed",
-                "details")
-        row.update({k: checks.get(k) for k in keys})
-        row["bytes"] = files[-1].stat().st_size
-        row["seconds"] = secs
-        rows.append(row)
-    asm = None
-    if assembly:
-        place = assembly_placement(robot)
-        files.append(put(out / "assembly.step",
-                         _assembly_chunks(robot.name, [(b, place[b.name]) for b in blocks], "assembly.step",
-                                          system)))
-        asm = {"file": "assembly.step", "name": robot.name, "parts": [b.name for b in blocks],
-               "placement_z": {b.name: place[b.name] for b in blocks}, "bytes": files[-1].stat().st_size}
-    summary = {
-        "tubes": rows,
-        "assembly": asm,
-        "units": "mm",
-        "schema": "AP214 (automotive_design)",
-        "curve_tolerance": CURVE_TOL,
-        "seconds": time.perf_counter() - t0,
-    }
-    return files, summary

@@ -8,18 +8,16 @@ and scikit-fem — and of nothing else: renaming a segment, changing a land leng
 segment, or lengthening it with the same pitch (more slits), re-solves nothing.  Per key, ``<key>.json`` holds the record and ``<key>.npz`` the strain
 map of the finest mesh, both written atomically.
 
-Where: ``cache_dir`` when given; else ``$CATR_FAB_CACHE``; else ``$XDG_CACHE_HOME/catr_fab/stiffness``;
-else ``~/.cache/catr_fab/stiffness``.  ``cache_dir=False`` solves without reading or writing.
+Where: ``cache_dir`` when given; else ``$CATR_FAB_CACHE/stiffness``; else
+``$XDG_CACHE_HOME/catr_fab/stiffness``; else ``~/.cache/catr_fab/stiffness`` (:mod:`catr_fab.io.cache`).  ``cache_dir=False`` solves without reading or writing.
 A cache file that cannot be read is ignored and rewritten.
 """
 
 from __future__ import annotations
 
-import hashlib
 import io
 import json
 import logging
-import os
 from dataclasses import asdict
 from pathlib import Path
 
@@ -27,20 +25,24 @@ import numpy as np
 
 from catr_fab.design.model import Robot, Tube
 from catr_fab.io.atomic import write_bytes, write_text
+from catr_fab.io.cache import cache_dir, digest
 from catr_fab.io.jsonio import dumps
 
-__all__ = ["default_cache_dir", "tube_key", "tube_record", "stiffness_records", "stiffness_result",
-           "stiffness_report"]
+__all__ = [
+    "default_cache_dir",
+    "stiffness_records",
+    "stiffness_report",
+    "stiffness_result",
+    "tube_key",
+    "tube_record",
+]
 
 log = logging.getLogger("catr_fab")
 
 
 def default_cache_dir() -> Path:
-    """``$CATR_FAB_CACHE``, else ``$XDG_CACHE_HOME/catr_fab/stiffness``, else ``~/.cache/catr_fab/stiffness``."""
-    if os.environ.get("CATR_FAB_CACHE"):
-        return Path(os.environ["CATR_FAB_CACHE"])
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "catr_fab" / "stiffness"
+    """The stiffness cache folder, ``stiffness`` in :func:`catr_fab.io.cache.cache_dir`."""
+    return cache_dir("stiffness")
 
 
 def _versions() -> dict:
@@ -68,8 +70,7 @@ def tube_key(tube: Tube, length: float, level: str, kind: str = "cut") -> str:
     data = {"fe": FE_VERSION, "kind": kind, "level": asdict(LEVELS[level]),
             "od": tube.od, "id": tube.id, "E": tube.material.E, "nu": poisson(tube.material)[0],
             "slits": slits, "versions": _versions()}
-    text = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+    return digest(data)
 
 
 def _read(folder: Path, key: str):

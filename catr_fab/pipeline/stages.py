@@ -131,19 +131,23 @@ def stage_step(ctx: BuildContext) -> list[Path]:
     """Exact STEP solids ``<segment>-<tube>.step`` and ``assembly.step`` (docs/step.md), when asked.
 
     Opt-in (``ctx.options["step"]``, ``catr-fab build --step``): on the paper design the files
-    are 54 MB and their checks take several seconds, which would put the default build over its
-    5 s and 40 MB.  ``catr-fab step`` writes the same files.  The checks (valid, one solid,
-    volume against the closed form, through-holes, bounding box) go into ``inspection.json``.
+    are 54 MB, which would put the default build over its 40 MB.  ``catr-fab step`` writes the
+    same files.  The checks (valid, one solid, volume against the closed form, through-holes,
+    bounding box) go into ``inspection.json``.  A tube whose solid did not change is read from the
+    STEP cache (:mod:`catr_fab.io.step_cache`) with the checks made when it was first written.
     """
     if not ctx.options.get("step"):
         ctx.results["step"] = None
         return []
-    from catr_fab.io.step import write_step
+    from catr_fab.io.step_files import write_step
 
     files, data = write_step(ctx.robot, ctx.out, check=True, assembly=True,
                              workers=int(ctx.options.get("mesh_workers", 2)), durable=False)
     for tube in data["tubes"]:
-        tube.pop("seconds", None)   # timings stay out of the files (same design, same bytes)
+        # Timings and whether the tube came from the STEP cache stay out of the files (same
+        # design, same bytes); a cached tube's checks are those of the same bytes.
+        tube.pop("seconds", None)
+        tube.pop("cached", None)
     ctx.results["step"] = data
     return list(files)
 
@@ -161,7 +165,7 @@ def stage_stiffness(ctx: BuildContext) -> list[Path]:
     """``stiffness.json``: finite-element stiffness and strain of every tube (docs/stiffness.md).
 
     Solved once per tube and cached by what its cell depends on (``ctx.options["stiffness_cache"]``,
-    else ``$CATR_FAB_CACHE``, else the user cache folder): a rebuild of an unchanged design reads
+    else ``$CATR_FAB_CACHE/stiffness``, else the user cache folder): a rebuild of an unchanged design reads
     the cache (≈ 0.5 s with the report's data); the first build of a design solves (≈ 45 s for the
     paper's four tubes at the default level).
     """

@@ -1,0 +1,107 @@
+"""The STEP entities and checks of each tube, cached by what they depend on (docs/step.md, "The STEP cache").
+
+Writing and checking one paper tube's solid costs 1-2.5 s of CPU (benchmarks/README.md); a
+rebuild of a tube whose geometry did not change must not pay it again.  Each tube is cached on
+its own, under the sha256 of
+
+* its solid's inputs: outer and inner radius, total length, pattern start, slit count, pitch,
+  the exact slit contour (every vertex and bulge, as the doubles they are), the spine angle;
+* its name (the solid carries it) and the first entity id of its block (the ids are in the text);
+* the code that turns them into entities and checks: the source of :mod:`catr_fab.mesh.brep`,
+  :mod:`catr_fab.mesh.brep_check`, :mod:`catr_fab.io.step`, :mod:`catr_fab.io.step_files` and
+  :mod:`catr_fab.tolerances`, and the installed ``cadquery-ocp`` version,
+
+so renaming the design, editing the other segment or a report option re-writes nothing, and any
+change of geometry or code writes again.  An entry is ``<key>.step-block`` (the entity lines,
+exactly as written into the part file) and ``<key>.json`` (ids, name, the checks and the seconds
+they took when first made).  Rows read from here say ``"cached": true``: the checks are those of
+those very bytes, run when they were first written.
+
+Where: :func:`catr_fab.io.cache.cache_dir` ``("step")``.  An entry that cannot be read is ignored
+and written again; both files are written atomically.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+from catr_fab.io.atomic import write_text
+from catr_fab.io.cache import cache_dir, digest, source_digest
+from catr_fab.io.jsonio import dumps
+
+__all__ = ["STEP_CACHE_VERSION", "lookup", "step_key", "store"]
+
+log = logging.getLogger("catr_fab")
+
+#: Bumped when an entry's layout changes.
+STEP_CACHE_VERSION = 1
+
+#: The modules whose source is part of the key: they make the entities and the checks.
+_CODE = ("catr_fab.mesh.brep", "catr_fab.mesh.brep_check", "catr_fab.io.step", "catr_fab.io.step_files",
+         "catr_fab.tolerances")
+
+
+def _code() -> dict:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        ocp = version("cadquery-ocp")
+    except PackageNotFoundError:
+        ocp = "absent"
+    return {"source": source_digest(*_CODE), "cadquery-ocp": ocp}
+
+
+def step_key(segment, which: str, first_id: int) -> str:
+    """sha256 (hex) of everything the tube's STEP block and checks depend on (module docstring)."""
+    from catr_fab.fabrication import pattern
+
+    tube = segment.tube(which)
+    s = tube.slits
+    contour = pattern.slit_contour(tube, segment.length, 0) if s.N else None
+    data = {
+        "version": STEP_CACHE_VERSION,
+        "code": _code(),
+        "name": f"{segment.name}-{which}",
+        "first_id": int(first_id),
+        "R_o": float(tube.R_o), "R_i": float(tube.R_i),
+        "length": float(pattern.tube_total_length(tube, segment.length)),
+        "pattern_start": float(tube.base_length), "pitch": float(s.pitch), "N": int(s.N),
+        "spine_angle": 0.0 if which == "outer" else "pi",
+        "points": contour.points.tolist() if contour is not None else [],
+        "bulges": contour.bulges.tolist() if contour is not None else [],
+    }
+    return digest(data)
+
+
+def lookup(key: str, *, need_checks: bool, folder: Path | None = None):
+    """``((text, solid_id, next_id, name), checks, seconds)`` of a cached tube, or ``None``
+    (absent, unreadable, or not checked when ``need_checks``)."""
+    folder = cache_dir("step") if folder is None else Path(folder)
+    try:
+        meta = json.loads((folder / f"{key}.json").read_text("utf-8"))
+        if need_checks and not meta.get("checked"):
+            return None
+        text = (folder / f"{key}.step-block").read_text("ascii")
+        if not text.startswith(f"#{meta['first_id']}=") or f"\n#{meta['solid_id']}=MANIFOLD_SOLID_BREP(" not in text:
+            raise ValueError("block does not match its record")
+        block = (text, int(meta["solid_id"]), int(meta["next_id"]), str(meta["name"]))
+        return block, meta["checks"], meta["seconds"]
+    except FileNotFoundError:
+        return None
+    except (OSError, ValueError, KeyError, TypeError, UnicodeDecodeError) as exc:
+        log.warning("STEP cache entry %s unreadable (%s): writing it again", key, exc)
+        return None
+
+
+def store(key: str, block, checks: dict, seconds: dict, *, checked: bool, first_id: int,
+          folder: Path | None = None) -> None:
+    """Keep one tube's block (a :class:`catr_fab.io.step.BrepBlock`), checks (``checked``:
+    whether they were run, else only the closed forms) and seconds under ``key``."""
+    folder = cache_dir("step") if folder is None else Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    write_text(folder / f"{key}.step-block", block.text)
+    write_text(folder / f"{key}.json", dumps({"first_id": int(first_id), "solid_id": block.solid_id,
+                                              "next_id": block.next_id, "name": block.name,
+                                              "checked": bool(checked), "checks": checks, "seconds": seconds}))

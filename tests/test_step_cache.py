@@ -1,0 +1,75 @@
+"""The STEP cache (docs/step.md §5): an unchanged tube is read back byte for byte, with the checks
+made when it was first written; any change of its geometry writes it again; a damaged entry is
+ignored and rewritten; ``cache=False`` neither reads nor writes."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+from test_step import SMALL
+
+from catr_fab.io import step_cache, step_files
+from catr_fab.io.design_toml import load_design
+
+
+@pytest.fixture()
+def small_robot(tmp_path):
+    path = tmp_path / "small.toml"
+    path.write_text(SMALL, "utf-8")
+    return load_design(path)
+
+
+def _files(folder):
+    return {p.name: p.read_bytes() for p in sorted(folder.glob("*.step"))}
+
+
+def test_second_write_is_read_from_the_cache_with_the_same_bytes(small_robot, tmp_path):
+    cache = tmp_path / "cache"
+    _f, first = step_files.write_step(small_robot, tmp_path / "a", cache=cache, workers=1)
+    assert [t["cached"] for t in first["tubes"]] == [False, False]
+    assert len(list(cache.glob("*.step-block"))) == 2
+    _f, again = step_files.write_step(small_robot, tmp_path / "b", cache=cache, workers=1)
+    assert [t["cached"] for t in again["tubes"]] == [True, True]
+    assert _files(tmp_path / "a") == _files(tmp_path / "b")
+    keys = ("valid", "solids", "volume", "volume_analytic", "relative_error", "through_holes", "passed")
+    for a, b in zip(first["tubes"], again["tubes"]):
+        assert {k: a[k] for k in keys} == {k: b[k] for k in keys}
+        assert b["passed"] is True
+    # Without the cache: the same bytes, made again.
+    _f, plain = step_files.write_step(small_robot, tmp_path / "c", cache=False, workers=1)
+    assert [t["cached"] for t in plain["tubes"]] == [False, False]
+    assert _files(tmp_path / "c") == _files(tmp_path / "a")
+
+
+def test_the_key_follows_the_solid_and_nothing_else(small_robot):
+    seg = small_robot.segments[0]
+    k = step_cache.step_key(seg, "outer", 1000)
+    assert k == step_cache.step_key(replace(seg, translation=(1.0, 2.0)), "outer", 1000)   # not the solid
+    assert k != step_cache.step_key(seg, "inner", 1000)
+    assert k != step_cache.step_key(seg, "outer", 2000)                                   # ids are in the text
+    assert k != step_cache.step_key(replace(seg, name="other"), "outer", 1000)            # the solid's name
+    slits = replace(seg.outer.slits, d_s=seg.outer.slits.d_s * 1.001)
+    assert k != step_cache.step_key(replace(seg, outer=replace(seg.outer, slits=slits)), "outer", 1000)
+    assert k != step_cache.step_key(replace(seg, outer=replace(seg.outer, tip_length=1.5)), "outer", 1000)
+
+
+def test_an_unchecked_entry_is_not_used_for_a_checked_write(small_robot, tmp_path):
+    cache = tmp_path / "cache"
+    _f, quick = step_files.write_step(small_robot, tmp_path / "a", cache=cache, check=False, workers=1)
+    assert [t["valid"] for t in quick["tubes"]] == [None, None]
+    _f, checked = step_files.write_step(small_robot, tmp_path / "b", cache=cache, workers=1)
+    assert [t["cached"] for t in checked["tubes"]] == [False, False]
+    assert all(t["passed"] is True for t in checked["tubes"])
+
+
+def test_a_damaged_entry_is_written_again(small_robot, tmp_path, caplog):
+    cache = tmp_path / "cache"
+    step_files.write_step(small_robot, tmp_path / "a", cache=cache, workers=1)
+    block = min(cache.glob("*.step-block"))
+    block.write_text("#1=garbage;\n", "ascii")
+    _f, again = step_files.write_step(small_robot, tmp_path / "b", cache=cache, workers=1)
+    assert sorted(t["cached"] for t in again["tubes"]) == [False, True]
+    assert "unreadable" in caplog.text
+    assert _files(tmp_path / "a") == _files(tmp_path / "b")
+    assert "=MANIFOLD_SOLID_BREP(" in block.read_text("ascii")      # rewritten
