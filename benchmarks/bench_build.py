@@ -3,7 +3,9 @@
 Runs the real console script in a subprocess (fresh interpreter, as a user would), REPEAT
 times, and prints wall time, the stage times from the JSON summary, and the peak resident
 memory of the child (ru_maxrss).  Also checks that consecutive builds give identical manifest
-hashes.  Runs are 3 s apart.  Usage: ``python benchmarks/bench_build.py [REPEAT]``.
+hashes.  Runs are 3 s apart.  ``--step`` builds with ``--step`` too: one build first fills a
+scratch STEP cache (its time is printed as the cold run), the timed runs then read the tubes'
+solids from it.  Usage: ``python benchmarks/bench_build.py [REPEAT] [--step]``.
 """
 
 from __future__ import annotations
@@ -16,7 +18,9 @@ import tempfile
 import time
 from pathlib import Path
 
-REPEAT = int(sys.argv[1]) if len(sys.argv) > 1 else 3
+ARGS = [a for a in sys.argv[1:] if not a.startswith("--")]
+REPEAT = int(ARGS[0]) if ARGS else 3
+STEP = "--step" in sys.argv[1:]
 PAUSE = 3.0  # seconds between runs
 EXE = Path(sys.executable).with_name("catr-fab")
 
@@ -24,7 +28,8 @@ EXE = Path(sys.executable).with_name("catr-fab")
 def one(out: Path) -> tuple[float, dict, float]:
     before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     t0 = time.perf_counter()
-    res = subprocess.run([str(EXE), "build", "-o", str(out), "--json"], capture_output=True, text=True, check=True)
+    cmd = [str(EXE), "build", "-o", str(out), "--json", *(["--step"] if STEP else [])]
+    res = subprocess.run(cmd, capture_output=True, text=True, check=True)
     wall = time.perf_counter() - t0
     peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     return wall, json.loads(res.stdout), max(peak, before) / 1024.0
@@ -33,6 +38,17 @@ def one(out: Path) -> tuple[float, dict, float]:
 def main() -> None:
     walls, manifests, peaks, stages = [], [], [], {}
     with tempfile.TemporaryDirectory() as tmp:
+        if STEP:
+            import os
+
+            # A scratch STEP cache (the stiffness cache stays the user's: its cold solve is 45 s).
+            os.environ["CATR_FAB_CACHE"] = str(Path(tmp) / "cache")
+            stiff = Path(os.path.expanduser("~/.cache/catr_fab/stiffness"))
+            if stiff.is_dir():
+                (Path(tmp) / "cache").mkdir()
+                (Path(tmp) / "cache" / "stiffness").symlink_to(stiff)
+            wall, _s, peak = one(Path(tmp) / "cold")
+            print(f"cold build --step (STEP cache empty, stiffness cache warm): {wall:.2f} s, peak {peak:.0f} MB")
         for k in range(REPEAT):
             time.sleep(PAUSE)  # let the previous run's ~200 MB of writes and its processes settle
             out = Path(tmp) / f"run{k}"
@@ -41,9 +57,10 @@ def main() -> None:
             peaks.append(peak)
             for s in summary["stages"]:
                 stages.setdefault(s["stage"], []).append(s["seconds"])
+            size = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
             m = json.loads((out / "manifest.json").read_text())
             manifests.append([(f["path"], f["sha256"]) for f in m["files"]])
-    print(f"catr-fab build (paper-dual-segment), {REPEAT} runs")
+    print(f"catr-fab build{' --step' if STEP else ''} (paper-dual-segment), {REPEAT} runs")
     print("| quantity | min | median | max |")
     print("|---|---|---|---|")
     walls_s = sorted(walls)
@@ -52,6 +69,7 @@ def main() -> None:
         ts = sorted(ts)
         print(f"| stage `{name}` (s) | {ts[0]:.3f} | {ts[len(ts)//2]:.3f} | {ts[-1]:.3f} |")
     print(f"| peak RSS of the build process (MB, max over runs) | | | {max(peaks):.0f} |")
+    print(f"| output (bytes, all files) | | {size} | |")
     same = all(m == manifests[0] for m in manifests)
     print(f"\nmanifest hashes identical across runs: {same}")
     if not same:

@@ -6,7 +6,9 @@ processes), the file sizes and the peak resident memory of the children.  ``--re
 reads every file with gmsh and with OCP's STEPControl_Reader and compares the volumes with the
 closed form; ``--six`` adds the 6× variant (L = 180 mm on both segments, N = 360 / 444).
 
-Usage: ``python benchmarks/bench_step.py [--repeat N] [--read-back] [--six]``.
+Cold cases pass ``--no-cache``; one case reads every tube from the STEP cache (a scratch
+``$CATR_FAB_CACHE`` filled first).  Usage: ``python benchmarks/bench_step.py [--repeat N]
+[--read-back] [--six]``.
 """
 
 from __future__ import annotations
@@ -61,19 +63,19 @@ def run(args: list[str]) -> tuple[float, dict, float]:
 def table(label: str, wall: float, summary: dict, peak: float) -> None:
     print(f"\n### {label}: wall {wall:.2f} s (incl. interpreter start), in-process {summary['seconds']:.2f} s, "
           f"peak RSS {peak:.0f} MB, load average {os.getloadavg()[0]:.2f}")
-    print("| file | MB | build s | write s | check s | valid | solids | rel. volume error | through-holes |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| file | MB | build s | write s | check s | cached | valid | solids | rel. volume error | through-holes |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     total = 0
     for t in summary["tubes"]:
         s = t["seconds"]
         total += t["bytes"]
         rel = "" if t["relative_error"] is None else f"{t['relative_error']:+.1e}"
         print(f"| {t['file']} | {t['bytes'] / 1e6:.1f} | {s['build']:.2f} | {s['write']:.2f} | {s['check']:.2f} | "
-              f"{t['valid']} | {t['solids']} | {rel} | {t['through_holes']} |")
+              f"{t.get('cached')} | {t['valid']} | {t['solids']} | {rel} | {t['through_holes']} |")
     a = summary["assembly"]
     total += a["bytes"]
-    print(f"| {a['file']} | {a['bytes'] / 1e6:.1f} | | | | | {len(a['parts'])} parts | | |")
-    print(f"| **all STEP** | **{total / 1e6:.1f}** | | | | | | | |")
+    print(f"| {a['file']} | {a['bytes'] / 1e6:.1f} | | | | | | {len(a['parts'])} parts | | |")
+    print(f"| **all STEP** | **{total / 1e6:.1f}** | | | | | | | | |")
 
 
 def read_back(out: Path, summary: dict) -> None:
@@ -117,10 +119,15 @@ def main() -> None:
     opts = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        cases = [] if opts.six_only else [("paper design, checks on (default)", [], "paper"),
-                                          ("paper design, --no-check", ["--no-check"], "nocheck")]
+        # Cold runs (--no-cache: every tube built, written and checked), then the cached run.
+        cases = [] if opts.six_only else [("paper design, checks on (default), cold", ["--no-cache"], "paper"),
+                                          ("paper design, --no-check, cold", ["--no-check", "--no-cache"], "nocheck"),
+                                          ("paper design, checks on, tubes read from the STEP cache", [], "warm")]
         if opts.six or opts.six_only:
-            cases.append(("paper design with 6× the slits, checks on", [str(six_times(tmp))], "six"))
+            cases.append(("paper design with 6× the slits, checks on, cold", [str(six_times(tmp)), "--no-cache"], "six"))
+        # The cached case reads what a first, uncached write put in a scratch cache folder.
+        os.environ["CATR_FAB_CACHE"] = str(tmp / "cache")
+        run(["-o", str(tmp / "fill")])
         for label, extra, key in cases:
             best = None
             for k in range(opts.repeat):
