@@ -230,6 +230,17 @@ def test_unreachable_returns_closest_and_says_so(model, solver):
     assert np.all(res.A >= lo - 1e-12) and np.all(res.A <= hi + 1e-12)
 
 
+def test_a_target_kilometres_away_is_unreachable_not_an_error(model, solver):
+    """Finite but absurd targets (their squared distances overflow) still get the closest pose."""
+    far = np.array([[1e300, 0.0, 0.0], [0.0, -1e200, 50.0]])
+    res = solver.solve(far)
+    assert not res.reachable.any()
+    assert np.all(np.isfinite(res.position_error))
+    assert res.position_error[0] == pytest.approx(1e300, rel=1e-12)
+    lo, hi = model.bounds()
+    assert np.all(res.A >= lo - 1e-12) and np.all(res.A <= hi + 1e-12)
+
+
 def test_single_segment_design(single_robot):
     m1 = RobotModel.from_design(single_robot)
     A = _random_inputs(m1, 20, 2)

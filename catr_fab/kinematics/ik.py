@@ -70,6 +70,8 @@ TWO_PI = 2.0 * math.pi
 #: the next ``(_FALLBACK - 1) × candidates``: rare (≈ 1 in 1,000 random targets, near a stroke
 #: limit where the table is thin), so it costs time only there and on unreachable targets.
 _FALLBACK = 4
+#: Largest feature (mm) a cold start looks up: see ``FastIK._cold_starts``.
+_FAR = 1e6
 
 
 @dataclass
@@ -246,7 +248,10 @@ class FastIK:
     def _cold_starts(self, Pt, Nt, count):
         """``(m, count, 3k)`` starting rows for targets ``Pt (m, 3)``, nearest first."""
         az = self._azimuth(Pt, Nt)
-        F = self._features(Pt, Nt, az)
+        # Features of a target kilometres away (finite, but its squared distances overflow to
+        # inf, and the k-d tree then finds no neighbour) are pulled in to 1e6 mm: the nearest
+        # table rows are then those towards it, as for any unreachable target.
+        F = np.clip(self._features(Pt, Nt, az), -_FAR, _FAR)
         tree = self.tree_full if Nt is not None else self.tree_pos
         _, idx = tree.query(F, k=count)
         idx = np.asarray(idx).reshape(Pt.shape[0], count)
@@ -310,12 +315,12 @@ class FastIK:
                 r += [w * (n[0] - nt[0]), w * (n[1] - nt[1]), w * (n[2] - nt[2])]
             return P, n, cols, r
 
-        P, n, cols, r = evaluate(x)
+        _P, _n, cols, r = evaluate(x)
         cost = sum(v * v for v in r)
         lam = 1e-4
         it = 0
         for it in range(1, max_iter + 1):
-            pe = math.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)
+            pe = math.hypot(r[0], r[1], r[2])   # no overflow for a target far out of reach
             de = math.sqrt(sum(v * v for v in r[3:])) / w if has_n else 0.0
             if pe <= tol_p and de <= tol_d:
                 it -= 1
@@ -353,17 +358,17 @@ class FastIK:
                 for a, i in enumerate(step_vars):
                     v = x[i] + d[a]
                     xn[i] = v if per[i] else min(max(v, lo[i]), hi[i])
-                Pn, nn, coln, rn = evaluate(xn)
+                _Pn, _nn, coln, rn = evaluate(xn)
                 cn = sum(v * v for v in rn)
                 if cn < cost:
-                    x, P, n, cols, r, cost = xn, Pn, nn, coln, rn, cn
+                    x, cols, r, cost = xn, coln, rn, cn
                     lam = max(lam * 0.2, 1e-12)
                     accepted = True
                     break
                 lam *= 8.0
             if not accepted:
                 break
-        pe = math.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)
+        pe = math.hypot(r[0], r[1], r[2])   # no overflow for a target far out of reach
         de = (2.0 * math.asin(min(1.0, 0.5 * math.sqrt(sum(v * v for v in r[3:])) / w))) if has_n else float("nan")
         return x, pe, de, cost, it
 
