@@ -239,7 +239,8 @@ def _flank_gap(poly: Polygon, centreline: np.ndarray, width: float) -> float | N
     # d_h/2 - r / cos θ_s > r, i.e. d_h > d_s (1 + 1/cos θ_s); otherwise it is not measured.
     rise = abs(b[1] - a[1])
     cos_t = abs(b[0] - a[0]) / math.hypot(*(b - a))
-    if rise <= width * (1.0 + 1.0 / cos_t):
+    # A vertical flank (θ_s = π/2, cos θ_s = 0) never locks by its flanks: nothing to measure.
+    if cos_t <= 0.0 or rise <= width * (1.0 + 1.0 / cos_t):
         return None
     line = LineString([(mid[0], mid[1] - 1.0), (mid[0], mid[1] + 1.0)])
     cut = line.intersection(poly)
