@@ -73,3 +73,11 @@ def test_a_damaged_entry_is_written_again(small_robot, tmp_path, caplog):
     assert "unreadable" in caplog.text
     assert _files(tmp_path / "a") == _files(tmp_path / "b")
     assert "=MANIFOLD_SOLID_BREP(" in block.read_text("ascii")      # rewritten
+
+
+def test_a_cache_that_cannot_be_written_only_warns(small_robot, tmp_path, caplog):
+    blocker = tmp_path / "not-a-folder"
+    blocker.write_text("a file where the cache folder should be", "utf-8")
+    _f, summary = step_files.write_step(small_robot, tmp_path / "a", cache=blocker / "step", workers=1)
+    assert all(t["passed"] is True and t["cached"] is False for t in summary["tubes"])
+    assert "not written" in caplog.text

@@ -18,7 +18,8 @@ they took when first made).  Rows read from here say ``"cached": true``: the che
 those very bytes, run when they were first written.
 
 Where: :func:`catr_fab.io.cache.cache_dir` ``("step")``.  An entry that cannot be read is ignored
-and written again; both files are written atomically.
+and written again; both files are written atomically, the record last.  A folder that cannot be
+written only logs a warning.
 """
 
 from __future__ import annotations
@@ -100,8 +101,13 @@ def store(key: str, block, checks: dict, seconds: dict, *, checked: bool, first_
     """Keep one tube's block (a :class:`catr_fab.io.step.BrepBlock`), checks (``checked``:
     whether they were run, else only the closed forms) and seconds under ``key``."""
     folder = cache_dir("step") if folder is None else Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    write_text(folder / f"{key}.step-block", block.text)
-    write_text(folder / f"{key}.json", dumps({"first_id": int(first_id), "solid_id": block.solid_id,
-                                              "next_id": block.next_id, "name": block.name,
-                                              "checked": bool(checked), "checks": checks, "seconds": seconds}))
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        # The record last: an entry without its record is not found, never half-read.
+        write_text(folder / f"{key}.step-block", block.text)
+        write_text(folder / f"{key}.json", dumps({"first_id": int(first_id), "solid_id": block.solid_id,
+                                                  "next_id": block.next_id, "name": block.name,
+                                                  "checked": bool(checked), "checks": checks, "seconds": seconds}))
+    except OSError as exc:
+        # A cache that cannot be written (read-only, full) costs time next run, never this run.
+        log.warning("STEP cache %s not written (%s)", folder, exc)

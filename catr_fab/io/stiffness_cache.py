@@ -113,7 +113,12 @@ def tube_record(tube: Tube, length: float, level: str = "default", *, name: str 
             return rec
     rec = tube_stiffness(tube, length, level, name=name, kind=kind, progress=progress)
     if folder is not None:
-        _write(folder, key, rec)
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            _write(folder, key, rec)
+        except OSError as exc:
+            # A cache that cannot be written (read-only, full) costs time next run, never this run.
+            log.warning("stiffness cache %s not written (%s)", folder, exc)
     rec["cached"] = False
     return rec
 
