@@ -14,8 +14,10 @@ TEMPLATES = REPO / "templates"
 
 @pytest.fixture(scope="session", autouse=True)
 def stiffness_cache(tmp_path_factory):
-    """The finite-element cache of every build in the tests (subprocesses inherit it): a session
-    folder, never the user's ``~/.cache``; the first build of the paper design fills it."""
+    """The caches of every run in the tests (``$CATR_FAB_CACHE``: its ``stiffness`` and ``step``
+    folders; subprocesses inherit it): a session folder, never the user's ``~/.cache``; the
+    first build of the paper design fills it.  Tests that must make their STEP files anew say
+    ``cache=False``."""
     import os
 
     folder = tmp_path_factory.mktemp("stiffness-cache")

@@ -92,7 +92,7 @@ def small_design(tmp_path_factory):
 def small_build(small_design, tmp_path_factory):
     out = tmp_path_factory.mktemp("small-step")
     robot = load_design(small_design)
-    files, summary = step_files.write_step(robot, out, workers=2)
+    files, summary = step_files.write_step(robot, out, workers=2, cache=False)
     return robot, out, files, summary
 
 
@@ -217,6 +217,16 @@ def test_face_by_face_brepcheck_agrees_with_the_whole_shape_analyser(paper_robot
     p = BRep_Tool.Pnt_s(v)
     BRep_Builder().UpdateVertex(v, gp_Pnt(p.X() + 0.01, p.Y(), p.Z()), 1e-7)
     assert is_valid(moved) is False and whole(moved) is False
+    # A solid of two shells (a void, here one facing the wrong way) is the whole analyser's to judge.
+    from OCP.TopAbs import TopAbs_SHELL
+    from OCP.TopoDS import TopoDS_Solid
+
+    B = BRep_Builder()
+    two = TopoDS_Solid()
+    B.MakeSolid(two)
+    B.Add(two, TopExp_Explorer(good, TopAbs_SHELL).Current())
+    B.Add(two, TopExp_Explorer(_small_solid(paper_robot, N=1), TopAbs_SHELL).Current())
+    assert is_valid(two) == whole(two)
 
 
 def test_uncut_tube_is_an_annulus():
@@ -307,13 +317,13 @@ def test_write_step_small_design(small_build, gmsh_session):
 def test_step_bytes_are_deterministic(small_design, small_build, tmp_path, monkeypatch):
     robot, _out, files, _summary = small_build
     monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
-    again, _ = step_files.write_step(robot, tmp_path / "serial", workers=1, check=False)
+    again, _ = step_files.write_step(robot, tmp_path / "serial", workers=1, check=False, cache=False)
     for a, b in zip(files, again):
         assert a.read_bytes() == b.read_bytes(), a.name
     head = files[0].read_text("ascii").split("DATA;")[0]
     assert f"'{files[0].name}','{step.TIME_STAMP}'" in head
     monkeypatch.setenv("SOURCE_DATE_EPOCH", "1700000000")
-    stamped, _ = step_files.write_step(robot, tmp_path / "stamped", workers=1, check=False)
+    stamped, _ = step_files.write_step(robot, tmp_path / "stamped", workers=1, check=False, cache=False)
     a, b = files[0].read_text("ascii"), stamped[0].read_text("ascii")
     assert "2023-11-14T22:13:20" in b and a.replace(step.TIME_STAMP, "2023-11-14T22:13:20") == b
 
@@ -329,7 +339,7 @@ def test_cli_step(small_design, tmp_path, capsys):
 
 
 def test_paper_design_files_read_back(paper_robot, tmp_path, gmsh_session):
-    files, summary = step_files.write_step(paper_robot, tmp_path)
+    files, summary = step_files.write_step(paper_robot, tmp_path, cache=False)
     for t, path in zip(summary["tubes"], files):
         assert t["passed"] is True, t
         (_name, volume, _box), = gmsh_volumes(gmsh_session, path)

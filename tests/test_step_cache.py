@@ -61,18 +61,45 @@ def test_an_unchecked_entry_is_not_used_for_a_checked_write(small_robot, tmp_pat
     _f, checked = step_files.write_step(small_robot, tmp_path / "b", cache=cache, workers=1)
     assert [t["cached"] for t in checked["tubes"]] == [False, False]
     assert all(t["passed"] is True for t in checked["tubes"])
+    # An unchecked run reads the checked entry but reports what an unchecked run reports.
+    _f, again = step_files.write_step(small_robot, tmp_path / "c", cache=cache, check=False, workers=1)
+    assert [t["cached"] for t in again["tubes"]] == [True, True]
+    assert [(t["valid"], t["passed"]) for t in again["tubes"]] == [(None, None), (None, None)]
+    assert [t["volume_analytic"] for t in again["tubes"]] == [t["volume_analytic"] for t in quick["tubes"]]
 
 
-def test_a_damaged_entry_is_written_again(small_robot, tmp_path, caplog):
+def test_the_key_holds_the_installed_ocp_and_numpy():
+    versions = step_cache._versions()
+    assert versions["ocp"] != "absent" and versions["numpy"] != "absent"
+
+
+@pytest.mark.parametrize("damage", ["garbage block", "one digit changed", "record not an object",
+                                    "record of another tube", "checks missing"])
+def test_a_damaged_entry_is_written_again(small_robot, tmp_path, caplog, damage):
+    import json
+
     cache = tmp_path / "cache"
     step_files.write_step(small_robot, tmp_path / "a", cache=cache, workers=1)
     block = min(cache.glob("*.step-block"))
-    block.write_text("#1=garbage;\n", "ascii")
+    record = block.with_suffix(".json")
+    meta = json.loads(record.read_text("utf-8"))
+    if damage == "garbage block":
+        block.write_text("#1=garbage;\n", "ascii")
+    elif damage == "one digit changed":
+        text = block.read_text("ascii")
+        i = text.index("CARTESIAN_POINT('',(") + 21
+        block.write_text(text[:i] + ("1" if text[i] != "1" else "2") + text[i + 1:], "ascii")
+    elif damage == "record not an object":
+        record.write_text("[]", "utf-8")
+    elif damage == "record of another tube":
+        record.write_text(json.dumps({**meta, "name": "../elsewhere"}), "utf-8")
+    else:
+        record.write_text(json.dumps({**meta, "checks": {"volume_analytic": 1.0}}), "utf-8")
     _f, again = step_files.write_step(small_robot, tmp_path / "b", cache=cache, workers=1)
     assert sorted(t["cached"] for t in again["tubes"]) == [False, True]
     assert "unreadable" in caplog.text
     assert _files(tmp_path / "a") == _files(tmp_path / "b")
-    assert "=MANIFOLD_SOLID_BREP(" in block.read_text("ascii")      # rewritten
+    assert json.loads(record.read_text("utf-8"))["sha256"] == meta["sha256"]      # rewritten
 
 
 def test_a_cache_that_cannot_be_written_only_warns(small_robot, tmp_path, caplog):

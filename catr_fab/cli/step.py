@@ -31,8 +31,10 @@ def cmd_step(args) -> int:
                 lines.append(f"  {t['file']}: {t['bytes'] / 1e6:.1f} MB (not checked)")
                 continue
             verdict = ("PASS" if t["passed"] else "FAIL") + (" (cached)" if t.get("cached") else "")
+            volume = "?" if t["volume"] is None else f"{t['volume']:.9g}"
+            rel = "?" if t["relative_error"] is None else f"{t['relative_error']:+.1e}"
             lines.append(f"  {t['file']}: {verdict}  valid {t['valid']}, {t['solids']} solid, "
-                         f"volume {t['volume']:.9g} mm³ ({t['relative_error']:+.1e} vs analytic), "
+                         f"volume {volume} mm³ ({rel} vs analytic), "
                          f"{t['through_holes']} through-holes, {t['bytes'] / 1e6:.1f} MB")
         a = summary["assembly"]
         lines.append(f"  {a['file']}: {len(a['parts'])} named solids placed as in assembly.glb, "
@@ -50,7 +52,8 @@ def register(sub) -> None:
                     help="skip the checks of the solids (BRepCheck, volume, through-holes, bounding box)")
     sp.add_argument("--no-cache", action="store_true",
                     help="build, write and check every tube anew (default: a tube whose solid and code are unchanged "
-                         "is read from the STEP cache, $CATR_FAB_CACHE/step or ~/.cache/catr_fab/step)")
+                         "is read from the STEP cache: $CATR_FAB_CACHE/step, else $XDG_CACHE_HOME/catr_fab/step, "
+                         "else ~/.cache/catr_fab/step)")
     sp.add_argument("--workers", type=int, default=2, metavar="N",
                     help="processes that build, check and write the tubes (default 2)")
     sp.add_argument("--strict", action="store_true", help="exit 1 when a check fails")

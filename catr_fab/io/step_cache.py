@@ -7,15 +7,18 @@ its own, under the sha256 of
 * its solid's inputs: outer and inner radius, total length, pattern start, slit count, pitch,
   the exact slit contour (every vertex and bulge, as the doubles they are), the spine angle;
 * its name (the solid carries it) and the first entity id of its block (the ids are in the text);
-* the code that turns them into entities and checks: the source of :mod:`catr_fab.mesh.brep`,
-  :mod:`catr_fab.mesh.brep_check`, :mod:`catr_fab.io.step`, :mod:`catr_fab.io.step_files` and
-  :mod:`catr_fab.tolerances`, and the installed ``cadquery-ocp`` version,
+* the code that turns them into entities and checks: the source of the modules in
+  :data:`_CODE` (pattern, slit formulas, B-rep builder, checks, writer, tolerances), and the
+  installed OCP (``cadquery-ocp-novtk`` or ``cadquery-ocp``) and numpy versions,
 
-so renaming the design, editing the other segment or a report option re-writes nothing, and any
-change of geometry or code writes again.  An entry is ``<key>.step-block`` (the entity lines,
-exactly as written into the part file) and ``<key>.json`` (ids, name, the checks and the seconds
-they took when first made).  Rows read from here say ``"cached": true``: the checks are those of
-those very bytes, run when they were first written.
+so renaming the design, editing a report option or a later segment re-writes nothing, and any
+change of geometry or code writes again.  (The first entity id of a tube follows the sizes of
+the tubes before it, so changing an earlier tube's slit count or contour re-writes the later
+ones too.)  An entry is ``<key>.step-block`` (the entity lines, exactly as written into the part
+file) and ``<key>.json`` (ids, name, the block's sha256, the checks and the seconds they took
+when first made).  Rows read from here say ``"cached": true``: the checks are those of those very
+bytes, run when they were first written.  Each paper tube's entry is 5-9 MB; deleting the folder
+is always safe.
 
 Where: :func:`catr_fab.io.cache.cache_dir` ``("step")``.  An entry that cannot be read is ignored
 and written again; both files are written atomically, the record last.  A folder that cannot be
@@ -24,11 +27,12 @@ written only logs a warning.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import logging
 from pathlib import Path
 
-from catr_fab.io.atomic import write_text
+from catr_fab.io.atomic import write_bytes, write_text
 from catr_fab.io.cache import cache_dir, digest, source_digest
 from catr_fab.io.jsonio import dumps
 
@@ -39,19 +43,34 @@ log = logging.getLogger("catr_fab")
 #: Bumped when an entry's layout changes.
 STEP_CACHE_VERSION = 1
 
-#: The modules whose source is part of the key: they make the entities and the checks.
-_CODE = ("catr_fab.mesh.brep", "catr_fab.mesh.brep_check", "catr_fab.io.step", "catr_fab.io.step_files",
-         "catr_fab.tolerances")
+#: The modules whose source is part of the key: they make the contour, the entities and the checks.
+_CODE = ("catr_fab.fabrication.pattern", "catr_fab.physics.slit", "catr_fab.mesh.brep", "catr_fab.mesh.brep_check",
+         "catr_fab.io.step", "catr_fab.io.step_files", "catr_fab.tolerances")
+
+#: Installed packages whose version is part of the key (OCP as either of its distributions).
+_PACKAGES = (("ocp", ("cadquery-ocp-novtk", "cadquery-ocp")), ("numpy", ("numpy",)))
+
+#: The check keys a checked entry must hold.
+_CHECK_KEYS = ("valid", "solids", "volume", "volume_analytic", "relative_error", "through_holes", "passed", "details")
+
+
+def _versions() -> dict:
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {}
+    for label, dists in _PACKAGES:
+        out[label] = "absent"
+        for dist in dists:
+            try:
+                out[label] = f"{dist} {version(dist)}"
+                break
+            except PackageNotFoundError:
+                continue
+    return out
 
 
 def _code() -> dict:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        ocp = version("cadquery-ocp")
-    except PackageNotFoundError:
-        ocp = "absent"
-    return {"source": source_digest(*_CODE), "cadquery-ocp": ocp}
+    return {"source": source_digest(*_CODE), "versions": _versions()}
 
 
 def step_key(segment, which: str, first_id: int) -> str:
@@ -76,22 +95,33 @@ def step_key(segment, which: str, first_id: int) -> str:
     return digest(data)
 
 
-def lookup(key: str, *, need_checks: bool, folder: Path | None = None):
+def lookup(key: str, *, need_checks: bool, name: str, first_id: int, folder: Path | None = None):
     """``((text, solid_id, next_id, name), checks, seconds)`` of a cached tube, or ``None``
-    (absent, unreadable, or not checked when ``need_checks``)."""
+    (absent, unreadable, not what was asked for, or not checked when ``need_checks``).
+
+    The entry must be whole: its record names ``name`` and ``first_id``, its block's sha256 is
+    the one recorded, the block ends with the named solid at ``next_id - 1``, and a checked entry
+    holds every check.  Anything else is logged and treated as absent (written again).
+    """
     folder = cache_dir("step") if folder is None else Path(folder)
     try:
         meta = json.loads((folder / f"{key}.json").read_text("utf-8"))
         if need_checks and not meta.get("checked"):
             return None
-        text = (folder / f"{key}.step-block").read_text("ascii")
-        if not text.startswith(f"#{meta['first_id']}=") or f"\n#{meta['solid_id']}=MANIFOLD_SOLID_BREP(" not in text:
-            raise ValueError("block does not match its record")
-        block = (text, int(meta["solid_id"]), int(meta["next_id"]), str(meta["name"]))
-        return block, meta["checks"], meta["seconds"]
+        data = (folder / f"{key}.step-block").read_bytes()
+        solid_id, next_id = int(meta["solid_id"]), int(meta["next_id"])
+        checks = meta["checks"]
+        if (meta["name"] != name or int(meta["first_id"]) != int(first_id) or solid_id != next_id - 1
+                or hashlib.sha256(data).hexdigest() != meta["sha256"]
+                or not data.startswith(f"#{first_id}=".encode("ascii"))
+                or not data.rstrip(b"\n").rsplit(b"\n", 1)[-1].startswith(f"#{solid_id}=MANIFOLD_SOLID_BREP(".encode())
+                or not isinstance(checks, dict) or "volume_analytic" not in checks
+                or (meta.get("checked") and not all(k in checks for k in _CHECK_KEYS))):
+            raise ValueError("entry does not match its record or the tube")
+        return (data.decode("ascii"), solid_id, next_id, name), checks, meta["seconds"]
     except FileNotFoundError:
         return None
-    except (OSError, ValueError, KeyError, TypeError, UnicodeDecodeError) as exc:
+    except Exception as exc:  # noqa: BLE001 - any damage to a cache entry means: make it again
         log.warning("STEP cache entry %s unreadable (%s): writing it again", key, exc)
         return None
 
@@ -104,9 +134,11 @@ def store(key: str, block, checks: dict, seconds: dict, *, checked: bool, first_
     try:
         folder.mkdir(parents=True, exist_ok=True)
         # The record last: an entry without its record is not found, never half-read.
-        write_text(folder / f"{key}.step-block", block.text)
+        data = block.text.encode("ascii")
+        write_bytes(folder / f"{key}.step-block", data)
         write_text(folder / f"{key}.json", dumps({"first_id": int(first_id), "solid_id": block.solid_id,
                                                   "next_id": block.next_id, "name": block.name,
+                                                  "sha256": hashlib.sha256(data).hexdigest(),
                                                   "checked": bool(checked), "checks": checks, "seconds": seconds}))
     except OSError as exc:
         # A cache that cannot be written (read-only, full) costs time next run, never this run.

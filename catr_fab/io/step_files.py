@@ -86,8 +86,8 @@ def write_step(robot, out: str | Path, *, check: bool = True, assembly: bool = T
     built, checked and serialised in ``workers`` processes.  ``durable=False`` writes plain files
     instead of atomic, fsynced ones (for a folder that is itself swapped into place when complete).
     ``cache``: a tube whose inputs and code are unchanged is read from the STEP cache
-    (:mod:`catr_fab.io.step_cache`; ``True`` its default folder, a path another, ``False`` none)
-    and its row says ``"cached": true``.
+    (:mod:`catr_fab.io.step_cache`; ``True`` or ``None`` its default folder, a path another,
+    ``False`` none) and its row says ``"cached": true``.
 
     Returns ``(files, summary)``: the written paths and the docs/model.md §8 ``step`` dict
     ``{"tubes": [{"name", "file", "valid", "solids", "volume", "volume_analytic",
@@ -110,10 +110,13 @@ def write_step(robot, out: str | Path, *, check: bool = True, assembly: bool = T
         first += 3 * estimate
     from catr_fab.io import step_cache
 
-    folder = None if cache is False or cache is True else Path(cache)
+    folder = None if cache is None or cache is False or cache is True else Path(cache)
     cache_keys = [step_cache.step_key(seg, which, j0) for seg, which, j0, *_ in jobs] if cache is not False else []
-    hits = [step_cache.lookup(k, need_checks=check, folder=folder) for k in cache_keys] or [None] * len(jobs)
-    hits = [None if h is None else (BrepBlock(*h[0]), h[1], h[2]) for h in hits]
+    hits = [step_cache.lookup(k, need_checks=check, name=f"{j[0].name}-{j[1]}", first_id=j[2], folder=folder)
+            for k, j in zip(cache_keys, jobs)] or [None] * len(jobs)
+    # Without checks, a checked entry gives only what an unchecked run reports (the closed form).
+    hits = [None if h is None else (BrepBlock(*h[0]), h[1] if check else {"volume_analytic": h[1]["volume_analytic"]},
+                                    h[2]) for h in hits]
     todo = [j for j, h in zip(jobs, hits) if h is None]
     if todo:
         preload()

@@ -80,7 +80,7 @@ def _read(folder: Path, key: str):
             rec["_map"] = {k: z[k] for k in z.files}
         rec["_map"]["width"] = float(rec["_map"]["width"])
         return rec
-    except (OSError, ValueError, KeyError) as exc:
+    except Exception as exc:  # noqa: BLE001 - any damage to a cache entry (a cut-short .npz, bad JSON) means: solve again
         if not isinstance(exc, FileNotFoundError):
             log.warning("stiffness cache %s unreadable (%s): solving again", key, exc)
         return None

@@ -91,18 +91,30 @@ def is_valid(shape) -> bool:
     face, same parameter, ranges), its wires (closed, connected, not self-intersecting, ordered)
     and the face (wires inside the surface, not crossing one another).  Every edge lies on two
     faces, so it is checked against both of its pcurves.  Then each shell is checked closed and
-    consistently oriented (``BRepCheck_Shell``), and the shape must be made of solids of closed
-    shells.  These are the checks ``BRepCheck_Analyzer`` of the whole solid runs; analysed face by
-    face they take two thirds of the time (0.74 s against 1.08 s on the proximal inner tube,
-    measured), the whole-shape analyser spending the rest revisiting vertices from every face
-    around them.  ``tests/test_step.py`` shows both agree, on valid solids and on broken ones.
+    consistently oriented (``BRepCheck_Shell``).  For a solid of one shell (every tube) these are
+    the checks ``BRepCheck_Analyzer`` of the whole solid runs; analysed face by face they take two
+    thirds of the time (0.74 s against 1.08 s on the proximal inner tube, measured), the
+    whole-shape analyser spending the rest revisiting vertices from every face around them.
+    ``tests/test_step.py`` shows both agree, on valid solids and on broken ones.  A solid of
+    several shells (voids: their nesting and orientation are the analyser's solid checks) and
+    any other shape go to the whole-shape analyser.
     """
     from OCP.BRepCheck import BRepCheck_Analyzer, BRepCheck_NoError, BRepCheck_Shell
     from OCP.TopAbs import TopAbs_FACE, TopAbs_SHELL, TopAbs_SOLID
     from OCP.TopExp import TopExp_Explorer
-    from OCP.TopoDS import TopoDS
+    from OCP.TopoDS import TopoDS, TopoDS_Iterator
 
-    if shape.ShapeType() not in (TopAbs_SOLID, TopAbs_SHELL) and not TopExp_Explorer(shape, TopAbs_SOLID).More():
+    solids = TopExp_Explorer(shape, TopAbs_SOLID)
+    single = solids.More()
+    while solids.More() and single:
+        it = TopoDS_Iterator(solids.Current())
+        shells = 0
+        while it.More():
+            shells += 1
+            it.Next()
+        single = shells == 1
+        solids.Next()
+    if not single:
         return bool(BRepCheck_Analyzer(shape, True, False).IsValid())
     faces = TopExp_Explorer(shape, TopAbs_FACE)
     if not faces.More():

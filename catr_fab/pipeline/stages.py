@@ -141,7 +141,7 @@ def stage_step(ctx: BuildContext) -> list[Path]:
         return []
     from catr_fab.io.step_files import write_step
 
-    files, data = write_step(ctx.robot, ctx.out, check=True, assembly=True,
+    files, data = write_step(ctx.robot, ctx.out, check=True, assembly=True, cache=ctx.options.get("step_cache", True),
                              workers=int(ctx.options.get("mesh_workers", 2)), durable=False)
     for tube in data["tubes"]:
         # Timings and whether the tube came from the STEP cache stay out of the files (same
