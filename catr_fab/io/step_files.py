@@ -91,7 +91,7 @@ def write_step(robot, out: str | Path, *, check: bool = True, assembly: bool = T
 
     Returns ``(files, summary)``: the written paths and the docs/model.md §8 ``step`` dict
     ``{"tubes": [{"name", "file", "valid", "solids", "volume", "volume_analytic",
-    "relative_error", "through_holes", "passed", "details", "bytes", "seconds"}],
+    "relative_error", "through_holes", "passed", "details", "bytes", "seconds", "cached"}],
     "assembly": {"file", "name", "parts", "placement_z", "bytes"} or None, "units": "mm", ...}``.
     """
     from catr_fab.fabrication import pattern
