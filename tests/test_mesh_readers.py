@@ -6,6 +6,7 @@
   ``.ci/node``): 0 errors and 0 warnings — the shipped ones (one ``uint16`` primitive per tube) and
   the other two layouts of docs/model.md §8: a tube over 65,535 vertices split into windowed
   ``uint16`` primitives, and the ``uint32`` fallback;
+* every STL by trimesh's own loader: closed, consistently wound, genus 1 + N, our volume;
 * the 3MF bytes do not depend on whether an optional compressor is installed.
 """
 
@@ -36,6 +37,25 @@ def shipped(tmp_path_factory):
     out = tmp_path_factory.mktemp("meshes")
     files, meshes, _summary = write_robot_meshes(load_design(), out, durable=False)
     return out, files, meshes
+
+
+def test_every_stl_reads_in_trimesh(shipped):
+    """trimesh's own STL loader (it merges the corners itself): closed, genus 1 + N, same volume."""
+    import trimesh
+
+    from catr_fab import load_design
+
+    out, _files, meshes = shipped
+    robot = load_design()
+    for seg, which, tube in robot.tubes():
+        name = f"{seg.name}-{which}"
+        m = meshes[name]
+        loaded = trimesh.load(str(out / f"{name}.stl"), force="mesh")
+        assert loaded.is_watertight and loaded.is_winding_consistent
+        assert len(loaded.faces) == len(m.faces)
+        assert (2 - loaded.euler_number) // 2 == 1 + tube.slits.N
+        # float32 corners: the volume moves by < 1e-6 relative at z ≤ 70 mm
+        assert loaded.volume == pytest.approx(mesh_volume(m.vertices, m.faces), rel=1e-6)
 
 
 def test_every_3mf_reads_in_lib3mf(shipped):
