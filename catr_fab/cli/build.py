@@ -70,7 +70,8 @@ def register(sub) -> None:
                          "fabrication grade; the inspection measures its own 1° mesh in memory)")
     sp.add_argument("--step", action="store_true",
                     help="also write the exact STEP solids <segment>-<tube>.step and assembly.step (as `catr-fab step` "
-                         "does; checked in inspection.json; adds tens of MB and several seconds)")
+                         "does; checked in inspection.json; adds 54 MB on the paper design; an unchanged tube is read from "
+                         "the STEP cache, a new one takes seconds)")
     sp.add_argument("--quiet", action="store_true", help="no progress display")
     sp.add_argument("--json", action="store_true", help="print a JSON summary")
     sp.set_defaults(func=cmd_build)
