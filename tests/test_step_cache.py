@@ -108,3 +108,24 @@ def test_a_cache_that_cannot_be_written_only_warns(small_robot, tmp_path, caplog
     _f, summary = step_files.write_step(small_robot, tmp_path / "a", cache=blocker / "step", workers=1)
     assert all(t["passed"] is True and t["cached"] is False for t in summary["tubes"])
     assert "not written" in caplog.text
+
+
+def test_the_cache_drops_its_least_recently_used_entries(small_robot, tmp_path):
+    import os
+
+    cache = tmp_path / "cache"
+    step_files.write_step(small_robot, tmp_path / "a", cache=cache, workers=1)
+    records = sorted(cache.glob("*.json"))
+    assert len(records) == 2
+    sizes = {r.stem: r.stat().st_size + r.with_suffix(".step-block").stat().st_size for r in records}
+    old, new = records
+    os.utime(old, ns=(1, 1))                                  # the older one
+    assert step_cache.prune(cache, limit=sum(sizes.values()) - 1) == [old.stem]
+    assert not old.exists() and not old.with_suffix(".step-block").exists() and new.exists()
+    # A hit makes an entry recent again; the entry kept is never dropped.
+    os.utime(new, ns=(1, 1))
+    _f, again = step_files.write_step(small_robot, tmp_path / "b", cache=cache, workers=1)
+    assert sorted(t["cached"] for t in again["tubes"]) == [False, True]
+    assert new.stat().st_mtime_ns > 1
+    assert step_cache.prune(cache, limit=0, keep=new.stem) == [old.stem]
+    assert [r.stem for r in cache.glob("*.json")] == [new.stem]

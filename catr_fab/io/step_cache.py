@@ -17,8 +17,9 @@ the tubes before it, so changing an earlier tube's slit count or contour re-writ
 ones too.)  An entry is ``<key>.step-block`` (the entity lines, exactly as written into the part
 file) and ``<key>.json`` (ids, name, the block's sha256, the checks and the seconds they took
 when first made).  Rows read from here say ``"cached": true``: the checks are those of those very
-bytes, run when they were first written.  Each paper tube's entry is 5-9 MB; deleting the folder
-is always safe.
+bytes, run when they were first written.  Each paper tube's entry is 5-9 MB; the folder is kept
+under :data:`STEP_CACHE_LIMIT` by dropping the least recently used entries, and deleting it is
+always safe.
 
 Where: :func:`catr_fab.io.cache.cache_dir` ``("step")``.  An entry that cannot be read is ignored
 and written again; both files are written atomically, the record last.  A folder that cannot be
@@ -36,12 +37,16 @@ from catr_fab.io.atomic import write_bytes, write_text
 from catr_fab.io.cache import cache_dir, digest, source_digest
 from catr_fab.io.jsonio import dumps
 
-__all__ = ["STEP_CACHE_VERSION", "lookup", "step_key", "store"]
+__all__ = ["STEP_CACHE_LIMIT", "STEP_CACHE_VERSION", "lookup", "prune", "step_key", "store"]
 
 log = logging.getLogger("catr_fab")
 
 #: Bumped when an entry's layout changes.
 STEP_CACHE_VERSION = 1
+
+#: Bytes the STEP cache may hold (2 GB, about 70 paper-sized designs); the least recently used
+#: entries go first (:func:`prune`).
+STEP_CACHE_LIMIT = 2_000_000_000
 
 #: The modules whose source is part of the key: they make the contour, the entities and the checks.
 _CODE = ("catr_fab.fabrication.pattern", "catr_fab.physics.slit", "catr_fab.mesh.brep", "catr_fab.mesh.brep_check",
@@ -118,6 +123,10 @@ def lookup(key: str, *, need_checks: bool, name: str, first_id: int, folder: Pat
                 or not isinstance(checks, dict) or "volume_analytic" not in checks
                 or (meta.get("checked") and not all(k in checks for k in _CHECK_KEYS))):
             raise ValueError("entry does not match its record or the tube")
+        try:
+            (folder / f"{key}.json").touch()    # recency, for prune()
+        except OSError:
+            pass
         return (data.decode("ascii"), solid_id, next_id, name), checks, meta["seconds"]
     except FileNotFoundError:
         return None
@@ -143,3 +152,41 @@ def store(key: str, block, checks: dict, seconds: dict, *, checked: bool, first_
     except OSError as exc:
         # A cache that cannot be written (read-only, full) costs time next run, never this run.
         log.warning("STEP cache %s not written (%s)", folder, exc)
+        return
+    prune(folder, keep=key)
+
+
+def prune(folder: Path, limit: int | None = None, keep: str | None = None) -> list[str]:
+    """Remove the least recently used entries of ``folder`` until it holds at most ``limit`` bytes.
+
+    ``limit`` defaults to :data:`STEP_CACHE_LIMIT`.  Recency is the record's modification time,
+    which :func:`lookup` refreshes on every hit; the entry ``keep`` (just written) stays.  Returns
+    the keys removed.  Errors are logged, never raised: the cache is only an optimisation.
+    """
+    import os
+
+    limit = STEP_CACHE_LIMIT if limit is None else int(limit)
+    try:
+        entries = []
+        for rec in folder.glob("*.json"):
+            blk = rec.with_suffix(".step-block")
+            size = rec.stat().st_size + (blk.stat().st_size if blk.exists() else 0)
+            entries.append((rec.stat().st_mtime_ns, rec.stem, size))
+        total = sum(e[2] for e in entries)
+        removed = []
+        for _mtime, stem, size in sorted(entries):
+            if total <= limit:
+                break
+            if stem == keep:
+                continue
+            for suffix in (".json", ".step-block"):
+                try:
+                    os.remove(folder / f"{stem}{suffix}")
+                except FileNotFoundError:
+                    pass
+            total -= size
+            removed.append(stem)
+        return removed
+    except OSError as exc:
+        log.warning("STEP cache %s not pruned (%s)", folder, exc)
+        return []
