@@ -44,14 +44,34 @@ def test_second_write_is_read_from_the_cache_with_the_same_bytes(small_robot, tm
 
 def test_the_key_follows_the_solid_and_nothing_else(small_robot):
     seg = small_robot.segments[0]
-    k = step_cache.step_key(seg, "outer", 1000)
-    assert k == step_cache.step_key(replace(seg, translation=(1.0, 2.0)), "outer", 1000)   # not the solid
-    assert k != step_cache.step_key(seg, "inner", 1000)
-    assert k != step_cache.step_key(seg, "outer", 2000)                                   # ids are in the text
-    assert k != step_cache.step_key(replace(seg, name="other"), "outer", 1000)            # the solid's name
+    k = step_cache.step_key(seg, "outer")
+    assert k == step_cache.step_key(replace(seg, translation=(1.0, 2.0)), "outer")   # not the solid
+    assert k != step_cache.step_key(seg, "inner")
+    assert k != step_cache.step_key(replace(seg, name="other"), "outer")            # the solid's name
     slits = replace(seg.outer.slits, d_s=seg.outer.slits.d_s * 1.001)
-    assert k != step_cache.step_key(replace(seg, outer=replace(seg.outer, slits=slits)), "outer", 1000)
-    assert k != step_cache.step_key(replace(seg, outer=replace(seg.outer, tip_length=1.5)), "outer", 1000)
+    assert k != step_cache.step_key(replace(seg, outer=replace(seg.outer, slits=slits)), "outer")
+    assert k != step_cache.step_key(replace(seg, outer=replace(seg.outer, tip_length=1.5)), "outer")
+    # The other tube's slits change this tube's first entity id, not its key.
+    other = replace(seg.outer.slits, N=3)
+    assert step_cache.step_key(replace(seg, outer=replace(seg.outer, slits=other)), "inner") == \
+        step_cache.step_key(seg, "inner")
+
+
+def test_an_entry_numbered_from_another_first_id_is_renumbered_exactly(small_robot, tmp_path):
+    """Fewer slits on the outer tube move the inner tube's first entity id: its entry is read
+    and renumbered, and the file is the one the writer makes from the new id."""
+    cache = tmp_path / "cache"
+    step_files.write_step(small_robot, tmp_path / "a", cache=cache, workers=1)
+    seg = small_robot.segments[0]
+    fewer = replace(small_robot, segments=(replace(seg, outer=replace(seg.outer, slits=replace(seg.outer.slits, N=3))),))
+    _f, moved = step_files.write_step(fewer, tmp_path / "b", cache=cache, workers=1)
+    assert [t["cached"] for t in moved["tubes"]] == [False, True]
+    step_files.write_step(fewer, tmp_path / "c", cache=False, workers=1)
+    assert _files(tmp_path / "b") == _files(tmp_path / "c")
+    a = (tmp_path / "a" / "proximal-inner.step").read_text("ascii")
+    b = (tmp_path / "b" / "proximal-inner.step").read_text("ascii")
+    assert a != b                                            # the ids did move
+    assert [t["passed"] for t in moved["tubes"]] == [True, True]
 
 
 def test_an_unchecked_entry_is_not_used_for_a_checked_write(small_robot, tmp_path):

@@ -6,15 +6,15 @@ its own, under the sha256 of
 
 * its solid's inputs: outer and inner radius, total length, pattern start, slit count, pitch,
   the exact slit contour (every vertex and bulge, as the doubles they are), the spine angle;
-* its name (the solid carries it) and the first entity id of its block (the ids are in the text);
+* its name (the solid carries it);
 * the code that turns them into entities and checks: the source of the modules in
   :data:`_CODE` (pattern, slit formulas, B-rep builder, checks, writer, tolerances), and the
   installed OCP (``cadquery-ocp-novtk`` or ``cadquery-ocp``) and numpy versions,
 
-so renaming the design, editing a report option or a later segment re-writes nothing, and any
-change of geometry or code writes again.  (The first entity id of a tube follows the sizes of
-the tubes before it, so changing an earlier tube's slit count or contour re-writes the later
-ones too.)  An entry is ``<key>.step-block`` (the entity lines, exactly as written into the part
+so renaming the design, editing a report option or another segment re-writes nothing, and any
+change of geometry or code writes again.  The first entity id of a tube follows the sizes of
+the tubes before it; an entry numbered from another first id is renumbered as it is read.  An
+entry is ``<key>.step-block`` (the entity lines, exactly as written into the part
 file) and ``<key>.json`` (ids, name, the block's sha256, the checks and the seconds they took
 when first made).  Rows read from here say ``"cached": true``: the checks are those of those very
 bytes, run when they were first written.  Each paper tube's entry is 5-9 MB; the folder is kept
@@ -31,6 +31,7 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
+import re
 from pathlib import Path
 
 from catr_fab.io.atomic import write_bytes, write_text
@@ -55,6 +56,9 @@ _CODE = ("catr_fab.fabrication.pattern", "catr_fab.physics.slit", "catr_fab.mesh
 #: Installed packages whose version is part of the key (OCP as either of its distributions).
 _PACKAGES = (("ocp", ("cadquery-ocp-novtk", "cadquery-ocp")), ("numpy", ("numpy",)))
 
+#: An entity id in a block (``#`` appears nowhere else: names are ``[a-z0-9-]``).
+_ID = re.compile(rb"#(\d+)")
+
 #: The check keys a checked entry must hold.
 _CHECK_KEYS = ("valid", "solids", "volume", "volume_analytic", "relative_error", "through_holes", "passed", "details")
 
@@ -78,8 +82,11 @@ def _code() -> dict:
     return {"source": source_digest(*_CODE), "versions": _versions()}
 
 
-def step_key(segment, which: str, first_id: int) -> str:
-    """sha256 (hex) of everything the tube's STEP block and checks depend on (module docstring)."""
+def step_key(segment, which: str) -> str:
+    """sha256 (hex) of everything the tube's STEP block and checks depend on (module docstring).
+
+    Not its first entity id: a block numbered from another first id is renumbered on reading
+    (:func:`lookup`)."""
     from catr_fab.fabrication import pattern
 
     tube = segment.tube(which)
@@ -89,7 +96,6 @@ def step_key(segment, which: str, first_id: int) -> str:
         "version": STEP_CACHE_VERSION,
         "code": _code(),
         "name": f"{segment.name}-{which}",
-        "first_id": int(first_id),
         "R_o": float(tube.R_o), "R_i": float(tube.R_i),
         "length": float(pattern.tube_total_length(tube, segment.length)),
         "pattern_start": float(tube.base_length), "pitch": float(s.pitch), "N": int(s.N),
@@ -104,9 +110,12 @@ def lookup(key: str, *, need_checks: bool, name: str, first_id: int, folder: Pat
     """``((text, solid_id, next_id, name), checks, seconds)`` of a cached tube, or ``None``
     (absent, unreadable, not what was asked for, or not checked when ``need_checks``).
 
-    The entry must be whole: its record names ``name`` and ``first_id``, its block's sha256 is
-    the one recorded, the block ends with the named solid at ``next_id - 1``, and a checked entry
-    holds every check.  Anything else is logged and treated as absent (written again).
+    The entry must be whole: its record names ``name``, its block's sha256 is the one recorded,
+    the block starts at the recorded first id and ends with the named solid at ``next_id - 1``,
+    and a checked entry holds every check.  Anything else is logged and treated as absent
+    (written again).  A block numbered from another first id is shifted to ``first_id``: every
+    ``#n`` gains the same offset, which is exactly the text the writer gives from that first id
+    (it numbers entities in traversal order, and no name or real contains ``#``).
     """
     folder = cache_dir("step") if folder is None else Path(folder)
     try:
@@ -116,9 +125,10 @@ def lookup(key: str, *, need_checks: bool, name: str, first_id: int, folder: Pat
         data = (folder / f"{key}.step-block").read_bytes()
         solid_id, next_id = int(meta["solid_id"]), int(meta["next_id"])
         checks = meta["checks"]
-        if (meta["name"] != name or int(meta["first_id"]) != int(first_id) or solid_id != next_id - 1
+        stored = int(meta["first_id"])
+        if (meta["name"] != name or solid_id != next_id - 1
                 or hashlib.sha256(data).hexdigest() != meta["sha256"]
-                or not data.startswith(f"#{first_id}=".encode("ascii"))
+                or not data.startswith(f"#{stored}=".encode("ascii"))
                 or not data.rstrip(b"\n").rsplit(b"\n", 1)[-1].startswith(f"#{solid_id}=MANIFOLD_SOLID_BREP(".encode())
                 or not isinstance(checks, dict) or "volume_analytic" not in checks
                 or (meta.get("checked") and not all(k in checks for k in _CHECK_KEYS))):
@@ -127,6 +137,10 @@ def lookup(key: str, *, need_checks: bool, name: str, first_id: int, folder: Pat
             (folder / f"{key}.json").touch()    # recency, for prune()
         except OSError:
             pass
+        shift = int(first_id) - stored
+        if shift:
+            data = _ID.sub(lambda m: b"#%d" % (int(m.group(1)) + shift), data)
+            solid_id, next_id = solid_id + shift, next_id + shift
         return (data.decode("ascii"), solid_id, next_id, name), checks, meta["seconds"]
     except FileNotFoundError:
         return None

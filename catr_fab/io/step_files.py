@@ -111,7 +111,7 @@ def write_step(robot, out: str | Path, *, check: bool = True, assembly: bool = T
     from catr_fab.io import step_cache
 
     folder = None if cache is None or cache is False or cache is True else Path(cache)
-    cache_keys = [step_cache.step_key(seg, which, j0) for seg, which, j0, *_ in jobs] if cache is not False else []
+    cache_keys = [step_cache.step_key(seg, which) for seg, which, *_ in jobs] if cache is not False else []
     hits = [step_cache.lookup(k, need_checks=check, name=f"{j[0].name}-{j[1]}", first_id=j[2], folder=folder)
             for k, j in zip(cache_keys, jobs)] or [None] * len(jobs)
     # Without checks, a checked entry gives only what an unchecked run reports (the closed form).
