@@ -187,7 +187,7 @@ def test_six_times_the_slits_matches_reference():
 
 def test_coarser_chord_matches_reference(paper_robot):
     for seg, which, _ in paper_robot.tubes():
-        _compare(seg, which, chord=1e-3)
+        assert _compare(seg, which, chord=1e-3)["slit_count"] == seg.tube(which).slits.N
 
 
 def _closing(robot, seg_index, which, **kw):
@@ -213,13 +213,14 @@ def test_modified_designs_match_reference(paper_robot, seg_index, which, kw):
         assert _compare(_closing(paper_robot, seg_index, which, table1_waivers=waive, **kw), which) is not None
 
 
-@pytest.mark.parametrize("kw", [
-    {"d_h": 0.49, "table1_waivers": ("theta_s", "d_h")},   # neighbours overlap: webs 0
-    {"N": 1},                                            # one slit: no web
-    {"l_s": 0.1, "table1_waivers": ("theta_s", "l_s")},   # cannot be built: both raise
+@pytest.mark.parametrize("kw, buildable", [
+    ({"d_h": 0.49, "table1_waivers": ("theta_s", "d_h")}, True),   # neighbours overlap: webs 0
+    ({"N": 1}, True),                                            # one slit: no web
+    ({"l_s": 0.1, "table1_waivers": ("theta_s", "l_s")}, False),  # cannot be built: both raise
 ])
-def test_edge_designs_match_reference(paper_robot, kw):
-    _compare(_with_slits(paper_robot, 0, "outer", **kw), "outer")
+def test_edge_designs_match_reference(paper_robot, kw, buildable):
+    m = _compare(_with_slits(paper_robot, 0, "outer", **kw), "outer")
+    assert (m is not None) == buildable
 
 
 def test_overlapping_slits_measured_as_touching(paper_robot):

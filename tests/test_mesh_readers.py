@@ -93,6 +93,7 @@ def _validate(path: Path) -> None:
     assert res.returncode == 0, res.stderr
     report = json.loads(res.stdout)
     assert (report["errors"], report["warnings"]) == (0, 0), (path.name, report["messages"])
+    return report
 
 
 @_NO_VALIDATOR
@@ -123,7 +124,8 @@ def test_split_and_uint32_glbs_pass_the_khronos_validator(tmp_path):
                                               ("shuffled-inner", shuffled, perm[big.faces], 20.0)])}
     for name, data in files.items():
         (tmp_path / name).write_bytes(data)
-        _validate(tmp_path / name)
+        report = _validate(tmp_path / name)
+        assert (report["errors"], report["warnings"]) == (0, 0)
 
 
 def test_3mf_bytes_do_not_depend_on_an_optional_compressor():
