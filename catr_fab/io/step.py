@@ -178,12 +178,12 @@ class _Block:
             return self._bspline_surface(s)
         raise TypeError(f"STEP writer: surface type {s.DynamicType().Name()} is not supported")
 
-    def knots(self, values, mults) -> str:
-        """``(mults),(knots)`` of a B-spline, shared by text: the translated slits repeat them."""
+    def knots(self, values, mults) -> tuple[str, str]:
+        """``("(mults)", "(knots)")`` of a B-spline, kept by value: the translated slits repeat them."""
         key = (tuple(values), tuple(mults))
         text = self.knot_texts.get(key)
         if text is None:
-            text = self.knot_texts[key] = f"({','.join(map(str, mults))}),({_reals(values)})"
+            text = self.knot_texts[key] = (f"({','.join(map(str, mults))})", f"({_reals(values)})")
         return text
 
     def _bspline_surface(self, s) -> int:
@@ -192,13 +192,10 @@ class _Block:
         rows = ["(" + ",".join([f"#{point(pole(i, j))}" for j in range(1, nv + 1)]) + ")"
                 for i in range(1, nu + 1)]
         nku, nkv = s.NbUKnots(), s.NbVKnots()
-        uk = self.knots([s.UKnot(i) for i in range(1, nku + 1)], [s.UMultiplicity(i) for i in range(1, nku + 1)])
-        vk = self.knots([s.VKnot(i) for i in range(1, nkv + 1)], [s.VMultiplicity(i) for i in range(1, nkv + 1)])
-        # knots() gives "(mults),(values)"; the surface wants (u mults),(v mults),(u values),(v values).
-        um, uv = uk.split("),(", 1)
-        vm, vv = vk.split("),(", 1)
+        um, uv = self.knots([s.UKnot(i) for i in range(1, nku + 1)], [s.UMultiplicity(i) for i in range(1, nku + 1)])
+        vm, vv = self.knots([s.VKnot(i) for i in range(1, nkv + 1)], [s.VMultiplicity(i) for i in range(1, nkv + 1)])
         poles = f"({','.join(rows)})"
-        knots = f"{um}),{vm}),({uv},({vv},.UNSPECIFIED."
+        knots = f"{um},{vm},{uv},{vv},.UNSPECIFIED."
         du, dv = s.UDegree(), s.VDegree()
         if not (s.IsURational() or s.IsVRational()):
             return self.add(f"B_SPLINE_SURFACE_WITH_KNOTS('',{du},{dv},{poles},.UNSPECIFIED.,.F.,.F.,.F.,{knots})")
@@ -222,8 +219,8 @@ class _Block:
             n, nk = c.NbPoles(), c.NbKnots()
             point, pole = self.point, c.Pole
             poles = "(" + ",".join([f"#{point(pole(i))}" for i in range(1, n + 1)]) + ")"
-            knots = self.knots([c.Knot(i) for i in range(1, nk + 1)], [c.Multiplicity(i) for i in range(1, nk + 1)])
-            knots += ",.UNSPECIFIED."
+            m, v = self.knots([c.Knot(i) for i in range(1, nk + 1)], [c.Multiplicity(i) for i in range(1, nk + 1)])
+            knots = f"{m},{v},.UNSPECIFIED."
             if not c.IsRational():
                 return self.add(f"B_SPLINE_CURVE_WITH_KNOTS('',{c.Degree()},{poles},.UNSPECIFIED.,.F.,.F.,{knots})")
             w = _reals(c.Weight(i) for i in range(1, n + 1))

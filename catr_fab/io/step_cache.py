@@ -28,6 +28,7 @@ written only logs a warning.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import logging
@@ -78,7 +79,9 @@ def _versions() -> dict:
     return out
 
 
+@functools.lru_cache(maxsize=1)
 def _code() -> dict:
+    """The code part of every key: read once per process (the sources do not change under it)."""
     return {"source": source_digest(*_CODE), "versions": _versions()}
 
 
@@ -155,8 +158,7 @@ def store(key: str, block, checks: dict, seconds: dict, *, checked: bool, first_
     whether they were run, else only the closed forms) and seconds under ``key``."""
     folder = cache_dir("step") if folder is None else Path(folder)
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        # The record last: an entry without its record is not found, never half-read.
+        # write_bytes makes the folder.  The record last: an entry without its record is not found, never half-read.
         data = block.text.encode("ascii")
         write_bytes(folder / f"{key}.step-block", data)
         write_text(folder / f"{key}.json", dumps({"first_id": int(first_id), "solid_id": block.solid_id,

@@ -114,8 +114,7 @@ def tube_record(tube: Tube, length: float, level: str = "default", *, name: str 
     rec = tube_stiffness(tube, length, level, name=name, kind=kind, progress=progress)
     if folder is not None:
         try:
-            folder.mkdir(parents=True, exist_ok=True)
-            _write(folder, key, rec)
+            _write(folder, key, rec)   # write_bytes makes the folder
         except OSError as exc:
             # A cache that cannot be written (read-only, full) costs time next run, never this run.
             log.warning("stiffness cache %s not written (%s)", folder, exc)
