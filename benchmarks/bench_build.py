@@ -5,7 +5,8 @@ times, and prints wall time, the stage times from the JSON summary, and the peak
 memory of the child (ru_maxrss).  Also checks that consecutive builds give identical manifest
 hashes.  Runs are 3 s apart.  ``--step`` builds with ``--step`` too: one build first fills a
 scratch STEP cache (its time is printed as the cold run), the timed runs then read the tubes'
-solids from it.  Usage: ``python benchmarks/bench_build.py [REPEAT] [--step]``.
+solids from it; with ``--cold`` as well, every timed run starts from an empty STEP cache (the
+first build of a design).  Usage: ``python benchmarks/bench_build.py [REPEAT] [--step [--cold]]``.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from pathlib import Path
 ARGS = [a for a in sys.argv[1:] if not a.startswith("--")]
 REPEAT = int(ARGS[0]) if ARGS else 3
 STEP = "--step" in sys.argv[1:]
+COLD = STEP and "--cold" in sys.argv[1:]
 PAUSE = 3.0  # seconds between runs
 EXE = Path(sys.executable).with_name("catr-fab")
 
@@ -51,6 +53,10 @@ def main() -> None:
             print(f"cold build --step (STEP cache empty, stiffness cache warm): {wall:.2f} s, peak {peak:.0f} MB")
         for k in range(REPEAT):
             time.sleep(PAUSE)  # let the previous run's ~200 MB of writes and its processes settle
+            if COLD:
+                import shutil
+
+                shutil.rmtree(Path(tmp) / "cache" / "step", ignore_errors=True)
             out = Path(tmp) / f"run{k}"
             wall, summary, peak = one(out)
             walls.append(wall)
@@ -60,7 +66,8 @@ def main() -> None:
             size = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
             m = json.loads((out / "manifest.json").read_text())
             manifests.append([(f["path"], f["sha256"]) for f in m["files"]])
-    print(f"catr-fab build{' --step' if STEP else ''} (paper-dual-segment), {REPEAT} runs")
+    kind = " --step, STEP cache empty each run" if COLD else " --step, STEP cache warm" if STEP else ""
+    print(f"catr-fab build{kind} (paper-dual-segment), {REPEAT} runs")
     print("| quantity | min | median | max |")
     print("|---|---|---|---|")
     walls_s = sorted(walls)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections import Counter
 
 import pytest
 
@@ -208,8 +209,12 @@ def test_face_by_face_brepcheck_agrees_with_the_whole_shape_analyser(paper_robot
 
     good = _small_solid(paper_robot)
     assert is_valid(good) is True and whole(good) is True
+    last = topology_counts(good)["faces"] - 5                                    # in the last cell
+    middle = len(pattern.slit_contour(paper_robot.segments[0].outer, paper_robot.segments[0].length, 0).points) + 5
     for broken in (_rebuilt(good, lambda i, f: None if i == 7 else f),            # a hole in the shell
-                   _rebuilt(good, lambda i, f: f.Reversed() if i == 7 else f)):   # one face turned inside out
+                   _rebuilt(good, lambda i, f: f.Reversed() if i == 7 else f),    # one face turned inside out
+                   _rebuilt(good, lambda i, f: f.Reversed() if i == last else f),  # ... in the last cell
+                   _rebuilt(good, lambda i, f: None if i == middle else f)):      # a placed wall missing
         assert is_valid(broken) is False and whole(broken) is False
     # Geometry: one slit vertex moved 10 µm off its curves (a fresh solid: shapes share their TShapes).
     moved = _small_solid(paper_robot)
@@ -227,6 +232,72 @@ def test_face_by_face_brepcheck_agrees_with_the_whole_shape_analyser(paper_robot
     B.Add(two, TopExp_Explorer(good, TopAbs_SHELL).Current())
     B.Add(two, TopExp_Explorer(_small_solid(paper_robot, N=1), TopAbs_SHELL).Current())
     assert is_valid(two) == whole(two)
+
+
+def test_cells_are_one_face_placed_again(paper_robot):
+    """Every cell between the first and the last is the middle template placed k pitches up
+    (docs/step.md): one TShape per wall and band, so the faces to analyse are a few per slit
+    segment, not N; the whole-shape analyser and BRepGProp over every placed face agree with the
+    per-face checks and the translated volume sum."""
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+
+    from catr_fab.mesh.brep_check import _occurrences
+
+    seg, which, tube = list(paper_robot.tubes())[1]          # proximal inner, 74 slits
+    ts = brep.tube_solid(seg, which)
+    groups = _occurrences(ts.shape)
+    places = sorted(len(p) for _f, p in groups)
+    segments = len(pattern.slit_contour(tube, seg.length, 0).points)
+    # Walls: the template at slit 0 plus N - 1 placed copies; middle bands N - 2 copies each.
+    assert places.count(tube.slits.N) == segments and places.count(tube.slits.N - 2) == 2
+    assert topology_counts(ts.shape)["faces"] == segments * tube.slits.N + 2 * tube.slits.N + 2
+    assert bool(BRepCheck_Analyzer(ts.shape, True, False).IsValid()) is True
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(ts.shape, props)
+    assert shape_volume(ts.shape) == pytest.approx(props.Mass(), rel=1e-12)
+
+
+def _canonical_faces(block) -> Counter:
+    """Each ``ADVANCED_FACE`` of a block as a hash of everything it references, ids left out."""
+    import hashlib
+    import re
+
+    body = {}
+    for line in block.text.splitlines():
+        n, rest = line.split("=", 1)
+        body[int(n[1:])] = rest
+    ref = re.compile(r"#(\d+)")
+    memo: dict[int, str] = {}
+
+    def canon(n: int) -> str:
+        if n not in memo:
+            text = ref.sub(lambda m: canon(int(m.group(1))), body[n])
+            memo[n] = hashlib.sha1(text.encode()).hexdigest()
+        return memo[n]
+
+    return Counter(canon(n) for n, b in body.items() if b.startswith("ADVANCED_FACE"))
+
+
+@pytest.mark.parametrize("index", range(4), ids=["proximal-outer", "proximal-inner", "distal-outer", "distal-inner"])
+def test_replayed_cells_are_the_walked_entities(paper_robot, index):
+    """From the fourth cell on the writer replays the third (catr_fab.io.step_replay): the faces
+    it writes are the walk's, entity for entity once the ids are resolved.  Only the sharing of
+    equal points between cells may differ (the walk shares a point by value with a far cell)."""
+    seg, which, _ = list(paper_robot.tubes())[index]
+    ts = brep.tube_solid(seg, which)
+    assert ts.cells is not None and ts.cells[2] == ts.N - 2
+    walked, replayed = step.brep_block(ts.shape, ts.name), step.brep_block(ts.shape, ts.name, cells=ts.cells)
+    faces = _canonical_faces(walked)
+    assert sum(faces.values()) == topology_counts(ts.shape)["faces"]
+    assert _canonical_faces(replayed) == faces
+
+    def others(text):
+        return sum(1 for line in text.splitlines() if "CARTESIAN_POINT" not in line)
+
+    assert others(replayed.text) == others(walked.text)
+    assert replayed.solid_id == replayed.next_id - 1
 
 
 def test_uncut_tube_is_an_annulus():

@@ -35,6 +35,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from catr_fab.io.step_replay import cell_rule
+
 __all__ = [
     "SCHEMA",
     "TIME_STAMP",
@@ -123,6 +125,8 @@ class _Block:
         self.vectors: dict = {}
         self.analytic: dict = {}
         self.knot_texts: dict = {}
+        self.splines: dict = {}
+        self.coords: dict = {}
 
     def add(self, body: str) -> int:
         n = self.next
@@ -130,8 +134,8 @@ class _Block:
         self.next = n + 1
         return n
 
-    def point(self, p) -> int:
-        key = p.Coord()
+    def point(self, key: tuple[float, float, float]) -> int:
+        """``CARTESIAN_POINT`` of ``(x, y, z)``, mm."""
         n = self.points.get(key)
         if n is None:
             # Shared by value as written: two doubles that print alike are one point.  The slits
@@ -143,8 +147,14 @@ class _Block:
             n = self.texts.get(text)
             if n is None:
                 n = self.texts[text] = self.add(f"CARTESIAN_POINT('',({text}))")
+                self.coords[n] = key
             self.points[key] = n
         return n
+
+    def real(self, x: float) -> str:
+        """:func:`step_real` of ``x``, kept: the cells repeat their ``x`` and ``y``."""
+        r = self.reals
+        return r.get(x) or r.setdefault(x, step_real(x))
 
     def direction(self, d) -> int:
         key = (step_real(d.X()), step_real(d.Y()), step_real(d.Z()))
@@ -153,58 +163,64 @@ class _Block:
             n = self.dirs[key] = self.add(f"DIRECTION('',({key[0]},{key[1]},{key[2]}))")
         return n
 
-    def axis2(self, ax) -> int:
-        """``AXIS2_PLACEMENT_3D`` of a ``gp_Ax2``/``gp_Ax3`` (location, main and X direction)."""
-        key = (self.point(ax.Location()), self.direction(ax.Direction()), self.direction(ax.XDirection()))
+    def axis2(self, ax, shift) -> int:
+        """``AXIS2_PLACEMENT_3D`` of a ``gp_Ax2``/``gp_Ax3`` (location, main and X direction),
+        moved by ``shift`` (``None`` or ``(dx, dy, dz)``, mm)."""
+        key = (self.point(_moved(ax.Location().Coord(), shift)), self.direction(ax.Direction()),
+               self.direction(ax.XDirection()))
         n = self.axes.get(key)
         if n is None:
             n = self.axes[key] = self.add(f"AXIS2_PLACEMENT_3D('',#{key[0]},#{key[1]},#{key[2]})")
         return n
 
+    def _poles(self, g, kind: str):
+        """A B-spline's data read once per curve or surface (the placed copies share it)."""
+        hit = self.splines.get(id(g))
+        if hit is None:
+            hit = self.splines[id(g)] = (g, _spline_data(g, kind, self.knots))
+        return hit[1]
+
     # -- geometry
-    def surface(self, s) -> int:
+    def surface(self, s, shift) -> int:
+        """The entity of surface ``s`` moved by ``shift`` (``None`` or a translation, mm)."""
         Geom_Plane, Geom_CylindricalSurface, Geom_BSplineSurface = self._types[:3]
         if isinstance(s, Geom_Plane):
-            key = ("plane", self.axis2(s.Position()))
+            key = ("plane", self.axis2(s.Position(), shift))
             if key not in self.analytic:
                 self.analytic[key] = self.add(f"PLANE('',#{key[1]})")
             return self.analytic[key]
         if isinstance(s, Geom_CylindricalSurface):
-            key = ("cylinder", self.axis2(s.Position()), step_real(s.Radius()))
+            ax = s.Position()
+            # A cylinder moved along its own axis is the same surface: it is written once.
+            key = ("cylinder", self.axis2(ax, None if _along(shift, ax.Direction()) else shift), step_real(s.Radius()))
             if key not in self.analytic:
                 self.analytic[key] = self.add(f"CYLINDRICAL_SURFACE('',#{key[1]},{key[2]})")
             return self.analytic[key]
         if isinstance(s, Geom_BSplineSurface):
-            return self._bspline_surface(s)
+            du, dv, rows, knots, weights = self._poles(s, "surface")
+            point = self.point
+            if shift is None:
+                ids = [",".join([f"#{point(p)}" for p in row]) for row in rows]
+            else:
+                ids = [",".join([f"#{point(_moved(p, shift))}" for p in row]) for row in rows]
+            poles = "((" + "),(".join(ids) + "))"
+            if weights is None:
+                return self.add(f"B_SPLINE_SURFACE_WITH_KNOTS('',{du},{dv},{poles},.UNSPECIFIED.,.F.,.F.,.F.,{knots})")
+            return self.add(f"(BOUNDED_SURFACE() B_SPLINE_SURFACE({du},{dv},{poles},.UNSPECIFIED.,.F.,.F.,.F.) "
+                            f"B_SPLINE_SURFACE_WITH_KNOTS({knots}) GEOMETRIC_REPRESENTATION_ITEM() "
+                            f"RATIONAL_B_SPLINE_SURFACE(({weights})) REPRESENTATION_ITEM('') SURFACE())")
         raise TypeError(f"STEP writer: surface type {s.DynamicType().Name()} is not supported")
 
     def knots(self, values, mults) -> tuple[str, str]:
-        """``("(mults)", "(knots)")`` of a B-spline, kept by value: the translated slits repeat them."""
+        """``("(mults)", "(knots)")`` of a B-spline, kept by value: the slits repeat them."""
         key = (tuple(values), tuple(mults))
         text = self.knot_texts.get(key)
         if text is None:
             text = self.knot_texts[key] = (f"({','.join(map(str, mults))})", f"({_reals(values)})")
         return text
 
-    def _bspline_surface(self, s) -> int:
-        nu, nv = s.NbUPoles(), s.NbVPoles()
-        point, pole = self.point, s.Pole
-        rows = ["(" + ",".join([f"#{point(pole(i, j))}" for j in range(1, nv + 1)]) + ")"
-                for i in range(1, nu + 1)]
-        nku, nkv = s.NbUKnots(), s.NbVKnots()
-        um, uv = self.knots([s.UKnot(i) for i in range(1, nku + 1)], [s.UMultiplicity(i) for i in range(1, nku + 1)])
-        vm, vv = self.knots([s.VKnot(i) for i in range(1, nkv + 1)], [s.VMultiplicity(i) for i in range(1, nkv + 1)])
-        poles = f"({','.join(rows)})"
-        knots = f"{um},{vm},{uv},{vv},.UNSPECIFIED."
-        du, dv = s.UDegree(), s.VDegree()
-        if not (s.IsURational() or s.IsVRational()):
-            return self.add(f"B_SPLINE_SURFACE_WITH_KNOTS('',{du},{dv},{poles},.UNSPECIFIED.,.F.,.F.,.F.,{knots})")
-        w = ",".join("(" + _reals(s.Weight(i, j) for j in range(1, nv + 1)) + ")" for i in range(1, nu + 1))
-        return self.add(f"(BOUNDED_SURFACE() B_SPLINE_SURFACE({du},{dv},{poles},.UNSPECIFIED.,.F.,.F.,.F.) "
-                        f"B_SPLINE_SURFACE_WITH_KNOTS({knots}) GEOMETRIC_REPRESENTATION_ITEM() "
-                        f"RATIONAL_B_SPLINE_SURFACE(({w})) REPRESENTATION_ITEM('') SURFACE())")
-
-    def curve(self, c) -> int:
+    def curve(self, c, shift) -> int:
+        """The entity of curve ``c`` moved by ``shift`` (``None`` or a translation, mm)."""
         Geom_Line, Geom_Circle, Geom_BSplineCurve = self._types[3:]
         if isinstance(c, Geom_Line):
             ax = c.Position()
@@ -212,22 +228,55 @@ class _Block:
             v = self.vectors.get(d)
             if v is None:
                 v = self.vectors[d] = self.add(f"VECTOR('',#{d},1.)")
-            return self.add(f"LINE('',#{self.point(ax.Location())},#{v})")
+            return self.add(f"LINE('',#{self.point(_moved(ax.Location().Coord(), shift))},#{v})")
         if isinstance(c, Geom_Circle):
-            return self.add(f"CIRCLE('',#{self.axis2(c.Position())},{step_real(c.Radius())})")
+            return self.add(f"CIRCLE('',#{self.axis2(c.Position(), shift)},{step_real(c.Radius())})")
         if isinstance(c, Geom_BSplineCurve):
-            n, nk = c.NbPoles(), c.NbKnots()
-            point, pole = self.point, c.Pole
-            poles = "(" + ",".join([f"#{point(pole(i))}" for i in range(1, n + 1)]) + ")"
-            m, v = self.knots([c.Knot(i) for i in range(1, nk + 1)], [c.Multiplicity(i) for i in range(1, nk + 1)])
-            knots = f"{m},{v},.UNSPECIFIED."
-            if not c.IsRational():
-                return self.add(f"B_SPLINE_CURVE_WITH_KNOTS('',{c.Degree()},{poles},.UNSPECIFIED.,.F.,.F.,{knots})")
-            w = _reals(c.Weight(i) for i in range(1, n + 1))
-            return self.add(f"(BOUNDED_CURVE() B_SPLINE_CURVE({c.Degree()},{poles},.UNSPECIFIED.,.F.,.F.) "
+            degree, poles, knots, weights = self._poles(c, "curve")
+            point = self.point
+            if shift is None:
+                ids = ",".join([f"#{point(p)}" for p in poles])
+            else:
+                ids = ",".join([f"#{point(_moved(p, shift))}" for p in poles])
+            if weights is None:
+                return self.add(f"B_SPLINE_CURVE_WITH_KNOTS('',{degree},({ids}),.UNSPECIFIED.,.F.,.F.,{knots})")
+            return self.add(f"(BOUNDED_CURVE() B_SPLINE_CURVE({degree},({ids}),.UNSPECIFIED.,.F.,.F.) "
                             f"B_SPLINE_CURVE_WITH_KNOTS({knots}) CURVE() GEOMETRIC_REPRESENTATION_ITEM() "
-                            f"RATIONAL_B_SPLINE_CURVE(({w})) REPRESENTATION_ITEM(''))")
+                            f"RATIONAL_B_SPLINE_CURVE(({weights})) REPRESENTATION_ITEM(''))")
         raise TypeError(f"STEP writer: curve type {c.DynamicType().Name()} is not supported")
+
+
+def _moved(p: tuple[float, float, float], shift) -> tuple[float, float, float]:
+    return p if shift is None else (p[0] + shift[0], p[1] + shift[1], p[2] + shift[2])
+
+
+def _along(shift, d) -> bool:
+    """Whether the translation ``shift`` (or none) runs along the direction ``d``."""
+    if shift is None:
+        return True
+    x, y, z = shift
+    cx, cy, cz = y * d.Z() - z * d.Y(), z * d.X() - x * d.Z(), x * d.Y() - y * d.X()
+    return cx * cx + cy * cy + cz * cz <= 1e-24 * (x * x + y * y + z * z)
+
+
+def _spline_data(g, kind: str, knots):
+    """What a B-spline entity needs, read from OCP once: degree(s), pole coordinates, the knot
+    texts (``knots`` of :class:`_Block`) and the weights text (``None`` when not rational)."""
+    if kind == "curve":
+        n, nk = g.NbPoles(), g.NbKnots()
+        m, v = knots([g.Knot(i) for i in range(1, nk + 1)], [g.Multiplicity(i) for i in range(1, nk + 1)])
+        poles = [g.Pole(i).Coord() for i in range(1, n + 1)]
+        weights = _reals(g.Weight(i) for i in range(1, n + 1)) if g.IsRational() else None
+        return g.Degree(), poles, f"{m},{v},.UNSPECIFIED.", weights
+    nu, nv = g.NbUPoles(), g.NbVPoles()
+    rows = [[g.Pole(i, j).Coord() for j in range(1, nv + 1)] for i in range(1, nu + 1)]
+    nku, nkv = g.NbUKnots(), g.NbVKnots()
+    um, uv = knots([g.UKnot(i) for i in range(1, nku + 1)], [g.UMultiplicity(i) for i in range(1, nku + 1)])
+    vm, vv = knots([g.VKnot(i) for i in range(1, nkv + 1)], [g.VMultiplicity(i) for i in range(1, nkv + 1)])
+    weights = None
+    if g.IsURational() or g.IsVRational():
+        weights = ",".join("(" + _reals(g.Weight(i, j) for j in range(1, nv + 1)) + ")" for i in range(1, nu + 1))
+    return g.UDegree(), g.VDegree(), rows, f"{um},{vm},{uv},{vv},.UNSPECIFIED.", weights
 
 
 def _name(s: str) -> str:
@@ -237,11 +286,18 @@ def _name(s: str) -> str:
     return s.replace("'", "''")
 
 
-def brep_block(shape, name: str, first_id: int = FIRST_BLOCK_ID) -> BrepBlock:
-    """The entities of one ``TopoDS_Solid`` (one closed shell, untransformed sub-shapes).
+def brep_block(shape, name: str, first_id: int = FIRST_BLOCK_ID, cells=None) -> BrepBlock:
+    """The entities of one ``TopoDS_Solid`` (one closed shell).
+
+    A sub-shape placed by a translation (the cells of a tube, docs/step.md) is written with its
+    geometry moved there: STEP has no placed faces inside one solid.  ``cells``: the solid's cell
+    run ``(first face, faces per cell, cells)`` (:attr:`catr_fab.mesh.brep.TubeSolid.cells`), or
+    ``None``; from the fourth cell on the entities are replayed from the third
+    (:mod:`catr_fab.io.step_replay`), the same entities the walk would write up to the sharing of
+    equal points between cells.
 
     Raises ``TypeError`` for geometry or topology this writer does not handle (a free shell, a
-    located sub-shape, a trimmed or offset curve or surface).
+    sub-shape placed by more than a translation, a trimmed or offset curve or surface).
     """
     from OCP.BRep import BRep_Tool
     from OCP.OCP.collections import (
@@ -255,6 +311,7 @@ def brep_block(shape, name: str, first_id: int = FIRST_BLOCK_ID) -> BrepBlock:
         TopAbs_VERTEX,
     )
     from OCP.TopExp import TopExp, TopExp_Explorer
+    from OCP.TopLoc import TopLoc_Location
     from OCP.TopoDS import TopoDS, TopoDS_Iterator
 
     b = _Block(first_id)
@@ -274,7 +331,7 @@ def brep_block(shape, name: str, first_id: int = FIRST_BLOCK_ID) -> BrepBlock:
         i = vmap.FindIndex(v)
         n = vid.get(i)
         if n is None:
-            n = vid[i] = b.add(f"VERTEX_POINT('',#{b.point(BRep_Tool.Pnt_s(TopoDS.Vertex(v)))})")
+            n = vid[i] = b.add(f"VERTEX_POINT('',#{b.point(BRep_Tool.Pnt_s(TopoDS.Vertex(v)).Coord())})")
         return n
 
     emap = IndexedMap()
@@ -290,21 +347,16 @@ def brep_block(shape, name: str, first_id: int = FIRST_BLOCK_ID) -> BrepBlock:
             # FirstVertex/LastVertex without CumOri give the edge's own (forward) ends, whatever
             # the orientation of the use at hand.
             ef = as_edge(e)
-            if not ef.Location().IsIdentity():
-                raise TypeError("STEP writer: located edges are not supported")
-            c = curve_of(ef, 0.0, 0.0)
+            where = TopLoc_Location()
+            c = curve_of(ef, where, 0.0, 0.0)
             v0, v1 = first_vertex(ef), last_vertex(ef)
-            n = eid[i] = b.add(f"EDGE_CURVE('',#{vertex(v0)},#{vertex(v1)},#{b.curve(c)},.T.)")
+            n = eid[i] = b.add(f"EDGE_CURVE('',#{vertex(v0)},#{vertex(v1)},#{b.curve(c, _shift(where))},.T.)")
         return n
 
-    faces = []
-    fx = TopExp_Explorer(shell, TopAbs_FACE)
-    while fx.More():
-        f = TopoDS.Face(fx.Current())
-        if not f.Location().IsIdentity():
-            raise TypeError("STEP writer: located faces are not supported")
+    def face(f) -> int:
         forward = f.Orientation() == TopAbs_FORWARD
-        surf = b.surface(BRep_Tool.Surface_s(f))
+        where = TopLoc_Location()
+        surf = b.surface(BRep_Tool.Surface_s(f, where), _shift(where))
         bounds = []
         wires = TopoDS_Iterator(f.Oriented(TopAbs_FORWARD))
         while wires.More():
@@ -323,11 +375,77 @@ def brep_block(shape, name: str, first_id: int = FIRST_BLOCK_ID) -> BrepBlock:
             loop = b.add(f"EDGE_LOOP('',({','.join(f'#{n}' for n in refs)}))")
             bounds.append(b.add(f"FACE_BOUND('',#{loop},.T.)"))
             wires.Next()
-        faces.append(b.add(f"ADVANCED_FACE('',({','.join(f'#{n}' for n in bounds)}),#{surf},{_bool(forward)})"))
+        return b.add(f"ADVANCED_FACE('',({','.join(f'#{n}' for n in bounds)}),#{surf},{_bool(forward)})")
+
+    shell_faces = []
+    fx = TopExp_Explorer(shell, TopAbs_FACE)
+    while fx.More():
+        shell_faces.append(TopoDS.Face(fx.Current()))
         fx.Next()
+    faces = []
+    first, size, count = cells if cells else (0, 0, 0)
+    if count < 4 or first + count * size > len(shell_faces):
+        faces = [face(f) for f in shell_faces]
+    else:
+        # Cells 0, 1 and 2 of the run by the walk; the rule learnt from 1 -> 2 writes the rest
+        # (catr_fab.io.step_replay): cell 1 is the first whose cell below is itself a copy.
+        marks = {}
+        for i, f in enumerate(shell_faces[:first + 3 * size]):
+            if i in (first + size, first + 2 * size):
+                marks[i] = (len(b.lines), b.next, len(faces))
+            faces.append(face(f))
+        (l1, n1, _), (l2, n2, f2) = marks[first + size], marks[first + 2 * size]
+        l3, n3 = len(b.lines), b.next
+
+        def moved(j):      # placement of cell j from cell 2, mm
+            return _delta(shell_faces[first + j * size].Location(), shell_faces[first + 2 * size].Location())
+
+        rule = None
+        if n3 - n2 == n2 - n1 and l3 - l2 == n3 - n2:
+            rule = cell_rule(b.lines[l1:l2], b.lines[l2:l3], n3 - n2, b.coords,
+                             _delta(shell_faces[first + 2 * size].Location(), shell_faces[first + size].Location()),
+                             b.real)
+        if rule is None:
+            faces += [face(f) for f in shell_faces[first + 3 * size:]]
+        else:
+            cell_faces = faces[f2:]
+            real = b.real
+            for j in range(3, count):
+                b.lines.append(rule.text(j - 2, moved(j), real))
+                faces += [n + (j - 2) * rule.size for n in cell_faces]
+            b.next = n3 + (count - 3) * rule.size
+            # The cell after the run meets the last copy: its vertices and edges get their ids.
+            last = shell_faces[first + (count - 1) * size].Location().Multiplied(
+                shell_faces[first + 2 * size].Location().Inverted())
+            on = (count - 3) * rule.size
+            for shape_map, memo in ((vmap, vid), (emap, eid)):
+                for i, n in [(i, n) for i, n in memo.items() if n2 <= n < n3]:
+                    k = shape_map.FindIndex(shape_map.FindKey(i).Moved(last))
+                    if k:
+                        memo[k] = n + on
+            faces += [face(f) for f in shell_faces[first + count * size:]]
     shell_id = b.add(f"CLOSED_SHELL('',({','.join(f'#{n}' for n in faces)}))")
     solid = b.add(f"MANIFOLD_SOLID_BREP('{_name(name)}',#{shell_id})")
     return BrepBlock(text="\n".join(b.lines) + "\n", solid_id=solid, next_id=b.next, name=name)
+
+
+def _delta(a, b) -> tuple[float, float, float]:
+    """Translation (mm) from placement ``b`` to placement ``a`` (both translations)."""
+    ta, tb = _shift(a) or (0.0, 0.0, 0.0), _shift(b) or (0.0, 0.0, 0.0)
+    return (ta[0] - tb[0], ta[1] - tb[1], ta[2] - tb[2])
+
+
+def _shift(location):
+    """``None`` for no placement, else the translation ``(dx, dy, dz)`` of ``location`` (mm)."""
+    if location.IsIdentity():
+        return None
+    from OCP.gp import gp_TrsfForm
+
+    t = location.Transformation()
+    if t.Form() != gp_TrsfForm.gp_Translation:
+        raise TypeError("STEP writer: a sub-shape placed by more than a translation is not supported")
+    v = t.TranslationPart()
+    return (v.X(), v.Y(), v.Z())
 
 
 def _bool(x: bool) -> str:

@@ -34,7 +34,7 @@ def _tube_job(args):
     t = _time.perf_counter()
     ts = tube_solid(segment, which)
     built = _time.perf_counter() - t
-    block = brep_block(ts.shape, ts.name, first_id)
+    block = brep_block(ts.shape, ts.name, first_id, cells=ts.cells)
     written = _time.perf_counter() - t - built
     checks = check_solid(ts) if check else {"volume_analytic": ts.volume_analytic}
     return block, checks, {"build": built, "write": written, "check": _time.perf_counter() - t - built - written}
@@ -133,7 +133,8 @@ def write_step(robot, out: str | Path, *, check: bool = True, assembly: bool = T
         if block.text and int(block.text[1:block.text.index("=")]) < nxt:
             from catr_fab.mesh.brep import tube_solid
 
-            block = brep_block(tube_solid(seg, which).shape, block.name, nxt)
+            ts = tube_solid(seg, which)
+            block = brep_block(ts.shape, block.name, nxt, cells=ts.cells)
         blocks.append(block)
         nxt = block.next_id
 

@@ -17,10 +17,10 @@ cut radially through the wall.  Every face is built directly (no boolean):
   ``r / R_o`` (in ``φ``) and ``r`` (in ``z``), a ``Geom2d_Ellipse``.  The 3D curve of a helix or an
   arc is a B-spline fitted to that pcurve (``BRepLib.BuildCurves3d_s``, one span, deviation ≤
   :data:`CURVE_TOL`); a plateau's 3D curve is an exact ``Geom_Circle``.  Each cylinder is split
-  into coaxial bands at the middle of the webs, one band per :data:`SLITS_PER_FACE` slits: checking
-  (and writing) a face costs more than linearly in its holes (``BRepCheck`` 0.09 s for one face
-  with 15 holes, 1.3 s with 60, measured), the bands keep both linear in ``N``.  The seam of
-  every band lies on the spine centreline, where nothing is cut.
+  into coaxial bands by full circles at ``z = base + k pitch`` (between two slits), one slit per
+  band: checking (and writing) a face costs more than linearly in its holes (``BRepCheck``
+  0.09 s for one face with 15 holes, 1.3 s with 60, measured).  The seam of every band lies on
+  the spine centreline, where nothing is cut.
 * **Slit walls** — one face per contour segment, the segment swept radially from ``R_i`` to ``R_o``
   (cuts are normal to the surface).  A plateau's wall is an exact ``Geom_Plane`` (``z`` constant)
   bounded by two circle arcs and two radial lines.  A flank's wall (a helicoid strip) and an arc's
@@ -33,8 +33,15 @@ cut radially through the wall.  Every face is built directly (no boolean):
   which ``BRepGProp``'s fixed-order Gauss rule integrates to round-off.
 * **End faces** — two exact planar annuli at ``z = 0`` and ``z = H``.
 
-Slit 0's curves and walls are built once; slit ``k`` gets translated copies (no boolean, no
-sewing).  The faces are assembled with ``BRep_Builder`` into one closed shell and one solid;
+**Cells** (docs/step.md).  Cell ``k`` is slit ``k``'s walls with the outer and inner band around
+it.  The first cell (from ``z = 0``) and the last (to ``z = H``) are faces of their own; every
+cell between is *one* middle template (the band ``base .. base + pitch`` with slit 0's walls)
+placed ``k`` pitches up by a ``TopLoc_Location``, OCC's way of using one face at several places
+(the circle between two cells is the template's bottom and, one pitch up, its top).  So a tube
+of ``N`` slits holds a few distinct faces per contour segment, not ``N``: building takes
+milliseconds, and the checks analyse each distinct face once (every placement is the same face
+moved rigidly) while the shell is checked closed and oriented with every face at every place.
+No boolean, no sewing.  The faces are assembled with ``BRep_Builder`` into one closed shell and one solid;
 every edge carries its 3D curve and one pcurve per face, all with the same parameter, and the
 shell is consistently oriented (outward normals), which
 :func:`catr_fab.mesh.brep_check.check_solid` verifies with ``BRepCheck``.
@@ -56,7 +63,6 @@ from catr_fab.tolerances import GEOMETRY_ABS
 __all__ = [
     "CURVE_TOL",
     "EDGE_TOL",
-    "SLITS_PER_FACE",
     "TubeSolid",
     "analytic_volume",
     "build_tube_solid",
@@ -75,9 +81,6 @@ CURVE_TOL = 1e-9
 #: the default of every kernel that reads the file; far above CURVE_TOL and far below any feature.
 EDGE_TOL = 1e-7
 
-#: Slits per cylindrical face (see the module docstring): 1 keeps every check linear in N.
-SLITS_PER_FACE = 1
-
 _TWO_PI = 2.0 * math.pi
 _PLATEAU_ABS = 1e-12  # mm: a contour line whose ends differ less in v is a plateau (round-off is ~1e-15)
 _MAX_DEGREE = 14      # B-spline degree allowed to a segment fit: one span per segment at CURVE_TOL
@@ -90,7 +93,8 @@ class TubeSolid:
 
     shape : ``TopoDS_Solid``.  name : ``<segment>-<tube>``.  R_o, R_i, length : mm.  N : slits.
     spine_angle : rad, polar angle of the spine centre.  region_area : mm², the area of one slit
-    region in ``(u, v)`` (:func:`catr_fab.fabrication.pattern.region_area`).
+    region in ``(u, v)`` (:func:`catr_fab.fabrication.pattern.region_area`).  cells : the cell
+    run of :func:`build_tube_solid` (``cells=True``), for the STEP writer.
     """
 
     shape: object
@@ -101,6 +105,7 @@ class TubeSolid:
     N: int
     spine_angle: float
     region_area: float
+    cells: tuple[int, int, int] | None = None
 
     @property
     def volume_analytic(self) -> float:
@@ -214,7 +219,7 @@ class _Builder:
     def __init__(self, R_o, R_i, length, base, points, bulges, pitch, N, spine_angle):
         from OCP.BRep import BRep_Builder
         from OCP.Geom import Geom_CylindricalSurface
-        from OCP.gp import gp_Ax3, gp_Dir, gp_Pnt
+        from OCP.gp import gp_Ax3, gp_Dir, gp_Pnt, gp_Trsf, gp_Vec
         from OCP.TopAbs import TopAbs_FORWARD, TopAbs_REVERSED
         from OCP.TopLoc import TopLoc_Location
         from OCP.TopoDS import TopoDS_Edge, TopoDS_Face, TopoDS_Vertex, TopoDS_Wire
@@ -223,6 +228,10 @@ class _Builder:
         self._k = (gp_Pnt, TopoDS_Vertex, TopoDS_Edge, TopoDS_Wire, TopoDS_Face, TopAbs_FORWARD, TopAbs_REVERSED)
         self.B = BRep_Builder()
         self.loc = TopLoc_Location()
+        shift = gp_Trsf()
+        shift.SetTranslation(gp_Vec(0.0, 0.0, pitch))
+        #: One pitch along the axis; cell k is placed by its k-th power (locations compose exactly).
+        self.step = TopLoc_Location(shift)
         self.R_o, self.R_i, self.H, self.base = R_o, R_i, length, base
         self.pitch, self.N, self.sa = pitch, N, spine_angle
         self.xs = gp_Dir(math.cos(spine_angle), math.sin(spine_angle), 0.0)
@@ -230,7 +239,7 @@ class _Builder:
         self.S_o = Geom_CylindricalSurface(ax3, R_o)
         self.S_i = Geom_CylindricalSurface(ax3, R_i)
         self.segs = _segments(points, bulges, R_o, base) if N > 0 else []
-        self.faces = []
+        self.cell_run = None
 
     # -- small topology helpers
     def vertex(self, x, y, z):
@@ -239,8 +248,13 @@ class _Builder:
         self.B.MakeVertex(v, gp_Pnt(x, y, z), EDGE_TOL)
         return v
 
-    def edge(self, curve3d, t0, t1, v0, v1, pcurves):
-        """An edge on ``curve3d`` over ``[t0, t1]`` with ``(pcurve, surface)`` pairs (same parameter)."""
+    def edge(self, curve3d, t0, t1, v0, v1, pcurves, located=()):
+        """An edge on ``curve3d`` over ``[t0, t1]`` with ``(pcurve, surface)`` pairs (same parameter).
+
+        A pair of three, ``(pcurve, pcurve, surface)``, is a seam.  ``located``: more
+        ``(pcurve, surface, location)`` triples, the edge's curve on a surface placed at
+        ``location`` relative to the edge (a circle between two cells, seen from the cell below).
+        """
         TopoDS_Edge, TopAbs_FORWARD, TopAbs_REVERSED = self._k[2], self._k[5], self._k[6]
         B = self.B
         e = TopoDS_Edge()
@@ -250,6 +264,8 @@ class _Builder:
                 B.UpdateEdge(e, pc[0], pc[1], pc[2], self.loc, EDGE_TOL)
             else:
                 B.UpdateEdge(e, pc[0], pc[1], self.loc, EDGE_TOL)
+        for pc, surface, where in located:
+            B.UpdateEdge(e, pc, surface, where, EDGE_TOL)
         B.Range(e, t0, t1)
         B.Add(e, v0.Oriented(TopAbs_FORWARD))
         B.Add(e, v1.Oriented(TopAbs_REVERSED))
@@ -269,6 +285,10 @@ class _Builder:
         for w in wires:
             self.B.Add(f, w)
         return f.Reversed() if reverse else f
+
+    def at(self, k: int):
+        """The location of cell ``k``: the pitch translation to the power ``k`` (identity for 0)."""
+        return self.step.Powered(k) if k else self.loc
 
     # -- slit 0's geometry, reused (translated) by every slit
     def _template(self, seg: _Seg) -> dict:
@@ -351,103 +371,145 @@ class _Builder:
                             Geom2d_Line(gp_Pnt2d(k1, 0.0), gp_Dir2d(0.0, 1.0))),
                 "face_forward": None}
 
-    def slits(self):
-        """The wall faces of every slit; returns each slit's hole wires (outer, inner).
+    def slit(self):
+        """Slit 0's wall faces and its hole wires ``(outer, inner)``; every slit is a placed copy.
 
-        Per segment ``j`` of a slit: an edge on each cylinder (outer ``E_o``, inner ``E_i``), a
-        radial edge at its first vertex, and a wall face bounded by [E_i, radial(j+1), E_o
-        reversed, radial(j) reversed] in its parameters (the contour runs counter-clockwise in
-        ``(u, v)``).
+        Per segment ``j``: an edge on each cylinder (outer ``E_o``, inner ``E_i``), a radial edge
+        at its first vertex, and a wall face bounded by [E_i, radial(j+1), E_o reversed,
+        radial(j) reversed] in its parameters (the contour runs counter-clockwise in ``(u, v)``).
         """
         from OCP.Geom import Geom_Line
-        from OCP.gp import gp_Dir, gp_Pnt, gp_Vec, gp_Vec2d
+        from OCP.gp import gp_Dir, gp_Pnt
 
         tpl = [self._template(seg) for seg in self.segs]
         m = len(self.segs)
         R_o, R_i = self.R_o, self.R_i
         starts = [seg.start for seg in self.segs]
         cs = [(math.cos(U + self.sa), math.sin(U + self.sa)) for U, _ in starts]
-        holes = []
-        for k in range(self.N):
-            dz = k * self.pitch
-            vec, vec2 = gp_Vec(0.0, 0.0, dz), gp_Vec2d(0.0, dz)
-            walls = [t["wall"].Translated(vec) if dz else t["wall"] for t in tpl]
-            vo = [self.vertex(R_o * c, R_o * s, V + dz) for (c, s), (_, V) in zip(cs, starts)]
-            vi = [self.vertex(R_i * c, R_i * s, V + dz) for (c, s), (_, V) in zip(cs, starts)]
-            radial = []
-            for j in range(m):
-                line = Geom_Line(gp_Pnt(0.0, 0.0, starts[j][1] + dz), gp_Dir(cs[j][0], cs[j][1], 0.0))
-                jm = (j - 1) % m
-                radial.append(self.edge(line, R_i, R_o, vi[j], vo[j],
-                                        [(tpl[j]["on_wall"][2], walls[j]), (tpl[jm]["on_wall"][3], walls[jm])]))
-            outer, inner = [], []
-            for j, t in enumerate(tpl):
-                jn = (j + 1) % m
-                c2d = t["c2d"].Translated(vec2) if dz else t["c2d"]
-                c_o, c_i = (t["outer"].Translated(vec), t["inner"].Translated(vec)) if dz else (t["outer"], t["inner"])
-                eo = self.edge(c_o, t["t0"], t["t1"], vo[j], vo[jn], [(c2d, self.S_o), (t["on_wall"][1], walls[j])])
-                ei = self.edge(c_i, t["t0"], t["t1"], vi[j], vi[jn], [(c2d, self.S_i), (t["on_wall"][0], walls[j])])
-                outer.append(eo)
-                inner.append(ei)
-                w = [ei, radial[jn], eo.Reversed(), radial[j].Reversed()]
-                if t["face_forward"]:
-                    # A plane of normal +z under the hole: the wire reversed, the face as it is.
-                    self.faces.append(self.face(walls[j], [self.wire([x.Reversed() for x in w[::-1]])]))
-                else:
-                    # Natural normal (contour tangent × radial, or +z over the hole) points into
-                    # the material: the face is reversed.
-                    self.faces.append(self.face(walls[j], [self.wire(w)], reverse=True))
-            holes.append((self.wire([e.Reversed() for e in outer[::-1]]),
-                          self.wire([e.Reversed() for e in inner[::-1]])))
-        return holes
+        walls = [t["wall"] for t in tpl]
+        vo = [self.vertex(R_o * c, R_o * s, V) for (c, s), (_, V) in zip(cs, starts)]
+        vi = [self.vertex(R_i * c, R_i * s, V) for (c, s), (_, V) in zip(cs, starts)]
+        radial = []
+        for j in range(m):
+            line = Geom_Line(gp_Pnt(0.0, 0.0, starts[j][1]), gp_Dir(cs[j][0], cs[j][1], 0.0))
+            jm = (j - 1) % m
+            radial.append(self.edge(line, R_i, R_o, vi[j], vo[j],
+                                    [(tpl[j]["on_wall"][2], walls[j]), (tpl[jm]["on_wall"][3], walls[jm])]))
+        outer, inner, faces = [], [], []
+        for j, t in enumerate(tpl):
+            jn = (j + 1) % m
+            eo = self.edge(t["outer"], t["t0"], t["t1"], vo[j], vo[jn], [(t["c2d"], self.S_o), (t["on_wall"][1], walls[j])])
+            ei = self.edge(t["inner"], t["t0"], t["t1"], vi[j], vi[jn], [(t["c2d"], self.S_i), (t["on_wall"][0], walls[j])])
+            outer.append(eo)
+            inner.append(ei)
+            w = [ei, radial[jn], eo.Reversed(), radial[j].Reversed()]
+            if t["face_forward"]:
+                # A plane of normal +z under the hole: the wire reversed, the face as it is.
+                faces.append(self.face(walls[j], [self.wire([x.Reversed() for x in w[::-1]])]))
+            else:
+                # Natural normal (contour tangent × radial, or +z over the hole) points into
+                # the material: the face is reversed.
+                faces.append(self.face(walls[j], [self.wire(w)], reverse=True))
+        hole = (self.wire([e.Reversed() for e in outer[::-1]]), self.wire([e.Reversed() for e in inner[::-1]]))
+        return faces, hole
 
-    def cylinders_and_ends(self, holes):
-        """Banded outer and inner cylinder faces (holes included) and the two end annuli."""
-        from OCP.Geom import Geom_Circle, Geom_Line, Geom_Plane
-        from OCP.Geom2d import Geom2d_Circle, Geom2d_Line
-        from OCP.gp import gp_Ax2, gp_Ax3, gp_Ax22d, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d
+    def cells(self, walls, hole):
+        """Every face of the tube, cell by cell (see the module docstring), and the two end annuli.
 
-        H, N = self.H, self.N
-        per = max(1, SLITS_PER_FACE)
-        cuts = [self.base + k * self.pitch for k in range(per, N, per)] if N > 0 else []
-        zs = [0.0, *cuts, H]
+        Cell ``k`` holds slit ``k``'s walls and the outer and inner bands around it, bounded by
+        the circles at ``z_k = base + k pitch`` (``z_0 = 0``, ``z_N = H``).  The first and the
+        last cell are faces of their own (they reach the ends); every cell between is the middle
+        template (``z = base .. base + pitch``, slit 0's hole) placed at ``k`` pitches.  The
+        circle at ``base`` is the template's bottom and, placed one pitch up, its top and the
+        first cell's top; it carries its pcurve on the cylinder seen from one pitch below.
+        """
+        from OCP.Geom import Geom_Plane
+        from OCP.gp import gp_Ax3, gp_Dir, gp_Pnt
+
+        N = self.N
         Z = gp_Dir(0.0, 0.0, 1.0)
-        planes = [Geom_Plane(gp_Ax3(gp_Pnt(0.0, 0.0, z), Z, self.xs)) for z in (0.0, H)]
-        ends = {0: [], 1: []}
-        for R, S, hole_idx, reverse in ((self.R_o, self.S_o, 0, False), (self.R_i, self.S_i, 1, True)):
-            px, py = R * self.xs.X(), R * self.xs.Y()
-            verts = [self.vertex(px, py, z) for z in zs]
-            circles = []
-            for n, (z, v) in enumerate(zip(zs, verts)):
-                pcs = [(Geom2d_Line(gp_Pnt2d(0.0, z), gp_Dir2d(1.0, 0.0)), S)]
-                if n in (0, len(zs) - 1):
-                    ax = gp_Ax22d(gp_Pnt2d(0.0, 0.0), gp_Dir2d(1.0, 0.0), gp_Dir2d(0.0, 1.0))
-                    pcs.append((Geom2d_Circle(ax, R), planes[0 if n == 0 else 1]))
-                circles.append(self.edge(Geom_Circle(gp_Ax2(gp_Pnt(0.0, 0.0, z), Z, self.xs), R),
-                                         0.0, _TWO_PI, v, v, pcs))
-            for n in range(len(zs) - 1):
-                seam = self.edge(Geom_Line(gp_Pnt(px, py, 0.0), Z), zs[n], zs[n + 1], verts[n], verts[n + 1],
-                                 [(Geom2d_Line(gp_Pnt2d(_TWO_PI, 0.0), gp_Dir2d(0.0, 1.0)),
-                                   Geom2d_Line(gp_Pnt2d(0.0, 0.0), gp_Dir2d(0.0, 1.0)), S)])
-                wires = [self.wire([circles[n], seam, circles[n + 1].Reversed(), seam.Reversed()])]
-                wires += [h[hole_idx] for h in holes[n * per:(n + 1) * per]]
-                # The inner wall's material lies outside its cylinder: the face is reversed.
-                self.faces.append(self.face(S, wires, reverse=reverse))
-            ends[0].append(circles[0])
-            ends[1].append(circles[-1])
+        # The last cell is built at slit 0 and placed at N - 1 pitches: its top is z_t there.
+        z_top = self.H - (N - 1) * self.pitch if N >= 2 else self.H
+        planes = (Geom_Plane(gp_Ax3(gp_Pnt(0.0, 0.0, 0.0), Z, self.xs)),
+                  Geom_Plane(gp_Ax3(gp_Pnt(0.0, 0.0, z_top), Z, self.xs)))
+        bands = {"first": [], "middle": [], "last": []}
+        ends = ([], [])
+        for R, S, side, reverse in ((self.R_o, self.S_o, 0, False), (self.R_i, self.S_i, 1, True)):
+            made, c0, ct = self._bands(R, S, None if hole is None else hole[side], reverse, planes, z_top)
+            for kind, face in made.items():
+                bands[kind].append(face)
+            ends[0].append(c0)
+            ends[1].append(ct)
         # Annuli: outer circle counter-clockwise about +z, inner clockwise; the bottom faces -z.
-        for idx, reverse in ((0, True), (1, False)):
-            c_o, c_i = ends[idx]
-            self.faces.append(self.face(planes[idx], [self.wire([c_o]), self.wire([c_i.Reversed()])], reverse=reverse))
+        annuli = [self.face(planes[i], [self.wire([ends[i][0]]), self.wire([ends[i][1].Reversed()])], reverse=i == 0)
+                  for i in (0, 1)]
+        faces = []
+        if N == 0:
+            return [*bands["first"], *annuli]
+        faces += walls + bands["first"]
+        # Faces first + j size ... are the middle template placed j + 1 pitches up (the writer's
+        # replay, catr_fab.io.step.brep_block).
+        self.cell_run = (len(faces), len(walls) + 2, max(0, N - 2))
+        for k in range(1, N - 1):
+            where = self.at(k)
+            faces += [f.Located(where) for f in walls + bands["middle"]]
+        if N == 1:
+            return faces + annuli
+        where = self.at(N - 1)
+        faces += [f.Located(where) for f in walls + bands["last"]]
+        return [*faces, annuli[0], annuli[1].Located(where)]
+
+    def _bands(self, R, S, hole, reverse, planes, z_top):
+        """One cylinder's band faces ``{"first", "middle", "last"}`` (see :meth:`cells`; only
+        "first" when ``N <= 1``), its circle at ``z = 0`` and its top circle."""
+        from OCP.Geom import Geom_Circle, Geom_Line
+        from OCP.Geom2d import Geom2d_Circle, Geom2d_Line
+        from OCP.gp import gp_Ax2, gp_Ax22d, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d
+
+        H, N, base, pitch = self.H, self.N, self.base, self.pitch
+        Z = gp_Dir(0.0, 0.0, 1.0)
+        ring = gp_Ax22d(gp_Pnt2d(0.0, 0.0), gp_Dir2d(1.0, 0.0), gp_Dir2d(0.0, 1.0))
+        px, py = R * self.xs.X(), R * self.xs.Y()
+        holes = [] if hole is None else [hole]
+
+        def circle(z, v, pcs, located=()):
+            return self.edge(Geom_Circle(gp_Ax2(gp_Pnt(0.0, 0.0, z), Z, self.xs), R), 0.0, _TWO_PI, v, v,
+                             [(Geom2d_Line(gp_Pnt2d(0.0, z), gp_Dir2d(1.0, 0.0)), S), *pcs], located)
+
+        def seam(z0, z1, v0, v1):
+            return self.edge(Geom_Line(gp_Pnt(px, py, 0.0), Z), z0, z1, v0, v1,
+                             [(Geom2d_Line(gp_Pnt2d(_TWO_PI, 0.0), gp_Dir2d(0.0, 1.0)),
+                               Geom2d_Line(gp_Pnt2d(0.0, 0.0), gp_Dir2d(0.0, 1.0)), S)])
+
+        def band(bottom, top, s):
+            # The inner wall's material lies outside its cylinder: the face is reversed.
+            return self.face(S, [self.wire([bottom, s, top.Reversed(), s.Reversed()]), *holes], reverse=reverse)
+
+        v0 = self.vertex(px, py, 0.0)
+        c0 = circle(0.0, v0, [(Geom2d_Circle(ring, R), planes[0])])
+        if N <= 1:
+            vt = self.vertex(px, py, H)
+            ct = circle(H, vt, [(Geom2d_Circle(ring, R), planes[1])])
+            return {"first": band(c0, ct, seam(0.0, H, v0, vt))}, c0, ct
+        vb = self.vertex(px, py, base)
+        # Seen from one pitch below (the first cell's and the middle template's top), the
+        # cylinder's parameter at this circle is base + pitch.
+        cb = circle(base, vb, [], [(Geom2d_Line(gp_Pnt2d(0.0, base + pitch), gp_Dir2d(1.0, 0.0)), S,
+                                    self.step.Inverted())])
+        cb_up, vb_up = cb.Located(self.step), vb.Located(self.step)
+        vt = self.vertex(px, py, z_top)
+        ct = circle(z_top, vt, [(Geom2d_Circle(ring, R), planes[1])])
+        return {"first": band(c0, cb_up, seam(0.0, base + pitch, v0, vb_up)),
+                "middle": band(cb, cb_up, seam(base, base + pitch, vb, vb_up)),
+                "last": band(cb, ct, seam(base, z_top, vb, vt))}, c0, ct
 
     def solid(self):
         from OCP.TopoDS import TopoDS_Shell, TopoDS_Solid
 
-        holes = self.slits()
-        self.cylinders_and_ends(holes)
+        walls, hole = self.slit() if self.N > 0 else ([], None)
         shell = TopoDS_Shell()
         self.B.MakeShell(shell)
-        for f in self.faces:
+        for f in self.cells(walls, hole):
             self.B.Add(shell, f)
         shell.Closed(True)
         solid = TopoDS_Solid()
@@ -457,7 +519,7 @@ class _Builder:
 
 
 def build_tube_solid(R_o: float, R_i: float, length: float, pattern_start: float, contour, pitch: float,
-                     N: int, *, spine_angle: float = 0.0):
+                     N: int, *, spine_angle: float = 0.0, cells: bool = False):
     """Exact B-rep solid (``TopoDS_Solid``) of a tube with ``N`` congruent radial through-slits.
 
     Parameters
@@ -470,6 +532,9 @@ def build_tube_solid(R_o: float, R_i: float, length: float, pattern_start: float
         ``0 < u < 2π R_o`` and ``0 < v < pitch``.
     pitch : float, mm.  N : int, number of slits.
     spine_angle : float, rad — polar angle of ``u = 0`` (0 outer, π inner; docs/model.md §1).
+    cells : bool — also return the cell run ``(first face, faces per cell, cells)`` or ``None``:
+        the shell's faces ``first + j·size ..`` are the middle template placed ``j + 1`` pitches
+        up (see the module docstring), which :func:`catr_fab.io.step.brep_block` replays.
 
     Raises
     ------
@@ -498,7 +563,8 @@ def build_tube_solid(R_o: float, R_i: float, length: float, pattern_start: float
     b = _Builder(float(R_o), float(R_i), float(length), float(pattern_start), P,
                  np.asarray(contour.bulges, dtype=float) if N > 0 else np.zeros(0),
                  float(pitch), int(N), float(spine_angle))
-    return b.solid()
+    solid = b.solid()
+    return (solid, b.cell_run) if cells else solid
 
 
 # ------------------------------------------------------------------------ design wrappers
@@ -519,9 +585,11 @@ def _tube_solid_cached(segment, which: str) -> TubeSolid:
     total = pattern.tube_total_length(tube, L)
     contour = pattern.slit_contour(tube, L, 0)
     spine = 0.0 if which == "outer" else math.pi
-    shape = build_tube_solid(tube.R_o, tube.R_i, total, tube.base_length, contour, s.pitch, s.N, spine_angle=spine)
+    shape, cells = build_tube_solid(tube.R_o, tube.R_i, total, tube.base_length, contour, s.pitch, s.N,
+                                    spine_angle=spine, cells=True)
     return TubeSolid(shape=shape, name=f"{segment.name}-{which}", R_o=float(tube.R_o), R_i=float(tube.R_i),
-                     length=float(total), N=int(s.N), spine_angle=spine, region_area=float(pattern.region_area(tube)))
+                     length=float(total), N=int(s.N), spine_angle=spine, region_area=float(pattern.region_area(tube)),
+                     cells=cells)
 
 
 def preload() -> None:

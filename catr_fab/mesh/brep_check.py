@@ -9,6 +9,8 @@ surfaces.  :func:`check_solid` compares them with the tube's closed forms
 
 from __future__ import annotations
 
+import math
+
 from catr_fab.tolerances import STEP_BBOX_ABS, STEP_VOLUME_REL
 
 __all__ = ["check_shape", "check_solid", "hole_wires", "is_valid", "shape_bounds", "shape_volume", "topology_counts"]
@@ -83,24 +85,79 @@ def hole_wires(shape, R_o: float, tol: float = 1e-7) -> int:
     return holes
 
 
-def is_valid(shape) -> bool:
-    """``BRepCheck`` of a solid, sub-shape by sub-shape: every face, then every shell, then the solids.
+def _occurrences(shape):
+    """The faces of ``shape`` grouped by the face they place: ``[(face, [location, ...]), ...]``.
 
-    Each face is analysed on its own by ``BRepCheck_Analyzer`` with geometric controls on: its
-    vertices (in their edges and in the face), its edges (3D curve against each pcurve on the
-    face, same parameter, ranges), its wires (closed, connected, not self-intersecting, ordered)
-    and the face (wires inside the surface, not crossing one another).  Every edge lies on two
-    faces, so it is checked against both of its pcurves.  Then each shell is checked closed and
-    consistently oriented (``BRepCheck_Shell``).  For a solid of one shell (every tube) these are
-    the checks ``BRepCheck_Analyzer`` of the whole solid runs; analysed face by face they take two
-    thirds of the time (0.74 s against 1.08 s on the proximal inner tube, measured), the
-    whole-shape analyser spending the rest revisiting vertices from every face around them.
-    ``tests/test_step.py`` shows both agree, on valid solids and on broken ones.  A solid of
-    several shells (voids: their nesting and orientation are the analyser's solid checks) and
-    any other shape go to the whole-shape analyser.
+    A face that a solid holds at several places (the cells of a tube, docs/step.md) is one
+    ``TopoDS_Face`` (its ``TShape``) with a ``TopLoc_Location`` per place.  ``face`` is the first
+    occurrence; each group keeps one orientation (a face used both ways is two groups).
+    """
+    from OCP.OCP.collections import (
+        IndexedMap_TopoDS_Shape_TopTools_ShapeMapHasher as IndexedMap,
+    )
+    from OCP.TopAbs import TopAbs_FACE
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopLoc import TopLoc_Location
+    from OCP.TopoDS import TopoDS
+
+    plain = TopLoc_Location()
+    seen = IndexedMap()
+    groups: dict = {}
+    ex = TopExp_Explorer(shape, TopAbs_FACE)
+    while ex.More():
+        f = TopoDS.Face(ex.Current())
+        key = (seen.Add(f.Located(plain)), int(f.Orientation()))
+        if key in groups:
+            groups[key][1].append(f.Location())
+        else:
+            groups[key] = (f, [f.Location()])
+        ex.Next()
+    return list(groups.values())
+
+
+def _translations(places) -> tuple[list[tuple[float, float, float]], list]:
+    """``places`` (``TopLoc_Location``) split into translations ``(dx, dy, dz)`` (mm; the identity
+    is ``(0, 0, 0)``) and the others."""
+    from OCP.gp import gp_TrsfForm
+
+    shifts, others = [], []
+    for p in places:
+        t = p.Transformation()
+        if p.IsIdentity() or t.Form() == gp_TrsfForm.gp_Translation:
+            v = t.TranslationPart()
+            shifts.append((v.X(), v.Y(), v.Z()))
+        else:
+            others.append(p)
+    return shifts, others
+
+
+def _rigid(location) -> bool:
+    """Whether a location moves a shape without deforming it (no scale, no mirror)."""
+    t = location.Transformation()
+    return abs(t.ScaleFactor() - 1.0) <= 1e-12 and not t.IsNegative()
+
+
+def is_valid(shape, groups=None) -> bool:
+    """``BRepCheck`` of a solid: every distinct face once, then every shell, then the solids.
+
+    Each face is analysed by ``BRepCheck_Analyzer`` with geometric controls on: its vertices (in
+    their edges and in the face), its edges (3D curve against each pcurve on the face, same
+    parameter, ranges), its wires (closed, connected, not self-intersecting, ordered) and the
+    face (wires inside the surface, not crossing one another).  Every edge lies on two faces, so
+    it is checked against both of its pcurves.  A face the solid holds at several places (one
+    ``TShape``, a location per place: the cells of a tube, docs/step.md) is analysed at its first
+    place only: every other place is the same face moved rigidly (checked), and each of these
+    controls is a distance or a parameter, which a rigid motion keeps.  Then each shell, with
+    every face at every place, is checked closed and consistently oriented (``BRepCheck_Shell``:
+    every edge used twice, once each way).  For a solid of one shell these are the checks
+    ``BRepCheck_Analyzer`` of the whole solid runs, which analyses every place again (1.2 s on the
+    proximal inner tube against 0.1 s, measured); ``tests/test_step.py`` shows both agree, on
+    valid solids and on broken ones.  A solid of several shells (voids: their nesting and
+    orientation are the analyser's solid checks) and any other shape go to the whole-shape
+    analyser.
     """
     from OCP.BRepCheck import BRepCheck_Analyzer, BRepCheck_NoError, BRepCheck_Shell
-    from OCP.TopAbs import TopAbs_FACE, TopAbs_SHELL, TopAbs_SOLID
+    from OCP.TopAbs import TopAbs_SHELL, TopAbs_SOLID
     from OCP.TopExp import TopExp_Explorer
     from OCP.TopoDS import TopoDS, TopoDS_Iterator
 
@@ -116,13 +173,14 @@ def is_valid(shape) -> bool:
         solids.Next()
     if not single:
         return bool(BRepCheck_Analyzer(shape, True, False).IsValid())
-    faces = TopExp_Explorer(shape, TopAbs_FACE)
-    if not faces.More():
+    groups = _occurrences(shape) if groups is None else groups
+    if not groups:
         return False
-    while faces.More():
-        if not BRepCheck_Analyzer(faces.Current(), True, False).IsValid():
+    for face, places in groups:
+        if not all(_rigid(p) for p in places):
             return False
-        faces.Next()
+        if not BRepCheck_Analyzer(face, True, False).IsValid():
+            return False
     shells = TopExp_Explorer(shape, TopAbs_SHELL)
     while shells.More():
         sh = BRepCheck_Shell(TopoDS.Shell(shells.Current()))
@@ -132,57 +190,98 @@ def is_valid(shape) -> bool:
     return True
 
 
-def shape_volume(shape) -> float:
-    """Volume (mm³) of a shape from its exact surfaces (``BRepGProp``, its fixed-order Gauss rule)."""
-    from OCP.BRepGProp import BRepGProp
-    from OCP.GProp import GProp_GProps
+def shape_volume(shape, groups=None) -> float:
+    """Volume (mm³) of a closed shape from its exact surfaces, BRepGProp's fixed-order Gauss rule.
 
-    props = GProp_GProps()
-    BRepGProp.VolumeProperties_s(shape, props)
-    return float(props.Mass())
+    The volume is the sum over the faces of the cone each one spans from the origin,
+    ``c(f) = (1/3) ∫_f P · n dA`` (``BRepGProp_Vinert``, what ``BRepGProp.VolumeProperties``
+    sums).  A face placed at several translations ``t_k`` (the cells of a tube, docs/step.md) is
+    integrated at its first place only, because ``c`` is affine in the translation:
+    ``c(f + t) = c(f) + t · A_f / 3`` with the face's vector area ``A_f = ∫ n dA``, and
+    ``t · A_f / 3 = Σ_a t_a (c(f) - c_a(f))`` where ``c_a`` is the cone from the unit point on
+    axis ``a``.  So a face costs two or three integrations however often it occurs; the Gauss
+    rule is linear in its integrand, so the sum equals ``VolumeProperties`` of the whole shape to
+    round-off (``tests/test_step.py``).  A place that is not a translation is integrated as it is.
+    """
+    from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
+    from OCP.gp import gp_Pnt
+    from OCP.TopLoc import TopLoc_Location
+    from OCP.TopoDS import TopoDS, TopoDS_Iterator
+
+    def cone(face, apex) -> float:
+        face = TopoDS.Face(face)
+        bf = BRepGProp_Face(face, True)
+        if TopoDS_Iterator(face).More():
+            return BRepGProp_Vinert(bf, BRepGProp_Domain(face), apex).Mass()
+        return BRepGProp_Vinert(bf, apex).Mass()
+
+    origin, units = gp_Pnt(0.0, 0.0, 0.0), (gp_Pnt(1.0, 0.0, 0.0), gp_Pnt(0.0, 1.0, 0.0), gp_Pnt(0.0, 0.0, 1.0))
+    plain = TopLoc_Location()
+    total = 0.0
+    for face, places in (_occurrences(shape) if groups is None else groups):
+        shifts, others = _translations(places)
+        total += sum(cone(face.Located(p), origin) for p in others)
+        if shifts:
+            home = face.Located(plain)
+            c0 = cone(home, origin)
+            total += len(shifts) * c0
+            for a in range(3):
+                s = sum(t[a] for t in shifts)
+                if s != 0.0:
+                    total += s * (c0 - cone(home, units[a]))
+    return float(total)
 
 
-def shape_bounds(shape) -> tuple[float, float, float, float, float, float]:
+def shape_bounds(shape, groups=None) -> tuple[float, float, float, float, float, float]:
     """Tight axis-aligned bounds ``(xmin, ymin, zmin, xmax, ymax, zmax)`` of the exact geometry, mm.
 
     Planes and cylinders get their exact box (``BRepBndLib.Add``: analytic bounds plus the face
     tolerance); a B-spline face's box from its poles is loose (its control polygon bulges past
     the cylinder), so a B-spline face whose pole box reaches past the running box is measured
     again on the surface itself (``AddOptimal``).  The result equals ``AddOptimal`` of the whole
-    shape at a third of its cost (1.1 s on the proximal outer tube, measured).
+    shape at a third of its cost (1.1 s on the proximal outer tube, measured).  A face placed at
+    several translations (``groups`` of :func:`_occurrences`) is measured once and its box moved
+    to each place: the box of a translated face is the translated box.
     """
     from OCP.Bnd import Bnd_Box
     from OCP.BRep import BRep_Tool
     from OCP.BRepBndLib import BRepBndLib
     from OCP.Geom import Geom_BSplineSurface
-    from OCP.TopAbs import TopAbs_FACE
-    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopLoc import TopLoc_Location
     from OCP.TopoDS import TopoDS
 
-    box = Bnd_Box()
+    lo, hi = [math.inf] * 3, [-math.inf] * 3
+
+    def corners(face, optimal=False):
+        b = Bnd_Box()
+        (BRepBndLib.AddOptimal_s(face, b, False, False) if optimal else BRepBndLib.Add_s(face, b, False))
+        p, q = b.CornerMin(), b.CornerMax()
+        return (p.X(), p.Y(), p.Z()), (q.X(), q.Y(), q.Z())
+
+    def add(c, shifts):
+        for t in shifts:
+            for a in range(3):
+                lo[a] = min(lo[a], c[0][a] + t[a])
+                hi[a] = max(hi[a], c[1][a] + t[a])
+
+    def inside(c, shifts):
+        return all(lo[a] <= c[0][a] + t[a] and c[1][a] + t[a] <= hi[a] for t in shifts for a in range(3))
+
+    plain = TopLoc_Location()
     splines = []
-    ex = TopExp_Explorer(shape, TopAbs_FACE)
-    while ex.More():
-        f = TopoDS.Face(ex.Current())
-        if isinstance(BRep_Tool.Surface_s(f), Geom_BSplineSurface):
-            splines.append(f)
-        else:
-            BRepBndLib.Add_s(f, box, False)
-        ex.Next()
-    for f in splines:
-        loose = Bnd_Box()
-        BRepBndLib.Add_s(f, loose, False)
-        if box.IsVoid() or not _inside(loose, box):
-            BRepBndLib.AddOptimal_s(f, box, False, False)
-    lo, hi = box.CornerMin(), box.CornerMax()
-    return (lo.X(), lo.Y(), lo.Z(), hi.X(), hi.Y(), hi.Z())
-
-
-def _inside(a, b) -> bool:
-    """Whether box ``a`` lies inside box ``b``."""
-    alo, ahi, blo, bhi = a.CornerMin(), a.CornerMax(), b.CornerMin(), b.CornerMax()
-    return (blo.X() <= alo.X() and blo.Y() <= alo.Y() and blo.Z() <= alo.Z()
-            and ahi.X() <= bhi.X() and ahi.Y() <= bhi.Y() and ahi.Z() <= bhi.Z())
+    for face, places in (_occurrences(shape) if groups is None else groups):
+        shifts, others = _translations(places)
+        todo = [(TopoDS.Face(face.Located(plain)), shifts)] if shifts else []
+        todo += [(TopoDS.Face(face.Located(p)), [(0.0, 0.0, 0.0)]) for p in others]
+        for f, at in todo:
+            if isinstance(BRep_Tool.Surface_s(f, TopLoc_Location()), Geom_BSplineSurface):
+                splines.append((f, at))
+            else:
+                add(corners(f), at)
+    for f, at in splines:
+        if lo[0] == math.inf or not inside(corners(f), at):
+            add(corners(f, optimal=True), at)
+    return (lo[0], lo[1], lo[2], hi[0], hi[1], hi[2])
 
 
 def check_shape(shape, *, R_o: float, length: float, N: int, volume_analytic: float,
@@ -196,10 +295,11 @@ def check_shape(shape, *, R_o: float, length: float, N: int, volume_analytic: fl
     ``[-R_o, R_o]² × [0, length]``.  ``passed``: all of them within ``volume_rel`` / ``bbox_abs``
     and ``through_holes == hole_wires == N``.
     """
-    valid = is_valid(shape)
+    groups = _occurrences(shape)
+    valid = is_valid(shape, groups)
     topo = topology_counts(shape)
-    volume = shape_volume(shape)
-    bounds = shape_bounds(shape)
+    volume = shape_volume(shape, groups)
+    bounds = shape_bounds(shape, groups)
     expected = (-R_o, -R_o, 0.0, R_o, R_o, length)
     bbox_err = max(abs(a - b) for a, b in zip(bounds, expected))
     through = None if topo["genus"] is None else int(topo["genus"]) - 1

@@ -40,6 +40,7 @@ from catr_fab.pipeline.stages import (  # noqa: F401 - re-exported: the stage fu
     stage_mesh,
     stage_step,
     stage_inspect,
+    stage_inspection,
     OPTIMISE_FALLBACK_MATERIALS,
     BUILD_FRONT,
     IK_LINE,
@@ -70,6 +71,7 @@ STAGES: list[tuple[str, Callable[[BuildContext], list[Path]]]] = [
 
 #: Stages that consume every other stage's results; they run after :data:`STAGES`.
 FINAL_STAGES: list[tuple[str, Callable[[BuildContext], list[Path]]]] = [
+    ("inspection", stage_inspection),
     ("report", stage_report),
 ]
 
@@ -82,9 +84,14 @@ def _sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-#: Stages run in a second process alongside the others: each depends only on the design, and no
-#: stage of the first process reads their results (the report, which does, runs after both).
-BACKGROUND_STAGES = frozenset({"job", "stiffness", "optimise", "mesh", "step", "inspect"})
+#: Stages run in other processes alongside the first one's: each depends only on the design, and
+#: no stage of another process reads their results (the final stages, which do, run after all).
+#: One process per group; a group with an option runs in its own process only when the option is
+#: set (else in the first process: ``step`` without ``--step`` does nothing).
+BACKGROUND_GROUPS: tuple[tuple[frozenset, str | None], ...] = (
+    (frozenset({"job", "stiffness", "optimise", "mesh", "inspect"}), None),
+    (frozenset({"step"}), "step"),
+)
 
 
 def _run_in_child(robot: Robot, out: Path, options: dict, stages) -> tuple[dict, list]:
@@ -211,28 +218,31 @@ def run_build(robot: Robot, dest: Path, options: dict | None = None, progress=No
             progress(name, dt)
 
     try:
-        background = [(n, f) for n, f in STAGES if n in BACKGROUND_STAGES]
-        foreground = [(n, f) for n, f in STAGES if n not in BACKGROUND_STAGES]
-        pool = future = None
         import multiprocessing
 
-        if background and ctx.options.get("parallel", True) and "fork" in multiprocessing.get_all_start_methods():
-            # The mesh stages are independent of the others and heavy: run them in a second
-            # process on the second core while this one runs the rest (issue 7: ≤ 5 s).  "fork",
-            # not "spawn": a spawned child re-imports the caller's __main__ (a script without a
-            # main guard, or stdin, breaks) and pays every import again.
+        groups = [[(n, f) for n, f in STAGES if n in g] for g, option in BACKGROUND_GROUPS
+                  if option is None or ctx.options.get(option)]
+        groups = [g for g in groups if g]
+        away = {n for g in groups for n, _ in g}
+        foreground = [(n, f) for n, f in STAGES if n not in away]
+        pool, futures = None, []
+        if groups and ctx.options.get("parallel", True) and "fork" in multiprocessing.get_all_start_methods():
+            # The mesh and STEP stages are independent of the others and heavy: run them in other
+            # processes while this one runs the rest (issue 7: ≤ 5 s).  "fork", not "spawn": a
+            # spawned child re-imports the caller's __main__ (a script without a main guard, or
+            # stdin, breaks) and pays every import again.
             from concurrent.futures import ProcessPoolExecutor
 
-            pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork"))
-            future = pool.submit(_run_in_child, ctx.robot, ctx.out, ctx.options, background)
-        elif background:
+            pool = ProcessPoolExecutor(len(groups), mp_context=multiprocessing.get_context("fork"))
+            futures = [pool.submit(_run_in_child, ctx.robot, ctx.out, ctx.options, g) for g in groups]
+        else:
             foreground = list(STAGES)
         try:
             for name, fn in foreground:
                 t0 = time.perf_counter()
                 files = fn(ctx)
                 record(name, time.perf_counter() - t0, files)
-            if future is not None:
+            for future in futures:
                 child_results, child_stages = future.result()
                 ctx.results.update(child_results)
                 for name, dt, names in child_stages:

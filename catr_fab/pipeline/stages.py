@@ -14,7 +14,7 @@ from pathlib import Path
 from catr_fab.design.model import Robot
 from catr_fab.io.jsonio import dumps
 
-__all__ = ["BuildContext", "json_text", "stage_stiffness", "stage_step", "stage_tolerance", "BUILD_SWEEP_SAMPLES", "stage_job", "specimen", "SPECIMEN_SLITS", "stage_pictures", "PICTURE_CHORD", "stage_analyse", "stage_kinematics", "stage_cut", "stage_verification", "stage_optimise", "stage_ik", "stage_report_parts", "stage_report", "stage_mesh", "stage_inspect", "OPTIMISE_FALLBACK_MATERIALS", "BUILD_FRONT", "IK_LINE"]
+__all__ = ["BuildContext", "json_text", "stage_stiffness", "stage_step", "stage_tolerance", "BUILD_SWEEP_SAMPLES", "stage_job", "specimen", "SPECIMEN_SLITS", "stage_pictures", "PICTURE_CHORD", "stage_analyse", "stage_kinematics", "stage_cut", "stage_verification", "stage_optimise", "stage_ik", "stage_report_parts", "stage_report", "stage_mesh", "stage_inspect", "stage_inspection", "OPTIMISE_FALLBACK_MATERIALS", "BUILD_FRONT", "IK_LINE"]
 
 log = logging.getLogger("catr_fab")
 
@@ -418,7 +418,8 @@ def specimen(segment, which: str):
 
 
 def stage_inspect(ctx: BuildContext) -> list[Path]:
-    """``inspection.json``: every tube mesh against the analytic integrals (issue 4; docs/model.md §8).
+    """Every tube mesh against the analytic integrals (issue 4; docs/model.md §8), for
+    ``inspection.json`` (written by :func:`stage_inspection`).
 
     The in-memory meshes are inspected — the exact arrays the 3MF holds (STL/GLB round them to
     float32, which moves the volume by < 1e-6 relative; tests/test_inspect.py) — with the
@@ -429,10 +430,8 @@ def stage_inspect(ctx: BuildContext) -> list[Path]:
     """
     from concurrent.futures import ThreadPoolExecutor
 
-    from catr_fab.mesh.inspect import inspect_tube
-    from catr_fab.io.atomic import write_text
-
     from catr_fab.mesh.build import DEFAULT_ANGULAR_STEP
+    from catr_fab.mesh.inspect import inspect_tube
 
     summary = ctx.results["mesh"]["summary"]
     names = [(f"{seg.name}-{which}", seg, which) for seg, which, _tube in ctx.robot.tubes()]
@@ -458,6 +457,19 @@ def stage_inspect(ctx: BuildContext) -> list[Path]:
             "units": "mm", "passed": all(t["passed"] for t in tubes.values()) and all(
                 t["topology_ok"] for t in shipped.values()),
             "tubes": tubes, "shipped_meshes": shipped}
+    ctx.results["inspect"] = data
+    return []
+
+
+def stage_inspection(ctx: BuildContext) -> list[Path]:
+    """``inspection.json``: the ``inspect`` stage's mesh checks with the STEP solids' checks
+    (``step`` stage, when it ran).  A final stage: the two run in different processes.  Nothing
+    when the ``inspect`` stage did not run."""
+    from catr_fab.io.atomic import write_text
+
+    if ctx.results.get("inspect") is None:
+        return []
+    data = dict(ctx.results["inspect"])
     step = ctx.results.get("step")
     if step:
         data["step"] = step["tubes"]
