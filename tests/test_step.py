@@ -243,12 +243,12 @@ def test_cells_are_one_face_placed_again(paper_robot):
     from OCP.BRepGProp import BRepGProp
     from OCP.GProp import GProp_GProps
 
-    from catr_fab.mesh.brep_check import _occurrences
+    from catr_fab.mesh.brep_check import placed_faces
 
     seg, which, tube = list(paper_robot.tubes())[1]          # proximal inner, 74 slits
     ts = brep.tube_solid(seg, which)
-    groups = _occurrences(ts.shape)
-    places = sorted(len(p) for _f, p in groups)
+    groups = placed_faces(ts.shape)
+    places = sorted(len(p) for _f, p, _s, _o in groups)
     segments = len(pattern.slit_contour(tube, seg.length, 0).points)
     # Walls: the template at slit 0 plus N - 1 placed copies; middle bands N - 2 copies each.
     assert places.count(tube.slits.N) == segments and places.count(tube.slits.N - 2) == 2

@@ -13,7 +13,8 @@ import math
 
 from catr_fab.tolerances import STEP_BBOX_ABS, STEP_VOLUME_REL
 
-__all__ = ["check_shape", "check_solid", "hole_wires", "is_valid", "shape_bounds", "shape_volume", "topology_counts"]
+__all__ = ["check_shape", "check_solid", "hole_wires", "is_valid", "placed_faces", "shape_bounds", "shape_volume",
+           "topology_counts"]
 
 
 def topology_counts(shape) -> dict:
@@ -85,12 +86,14 @@ def hole_wires(shape, R_o: float, tol: float = 1e-7) -> int:
     return holes
 
 
-def _occurrences(shape):
-    """The faces of ``shape`` grouped by the face they place: ``[(face, [location, ...]), ...]``.
+def placed_faces(shape):
+    """The faces of ``shape`` grouped by the face they place:
+    ``[(face, places, shifts, others), ...]``.
 
     A face that a solid holds at several places (the cells of a tube, docs/step.md) is one
     ``TopoDS_Face`` (its ``TShape``) with a ``TopLoc_Location`` per place.  ``face`` is the first
     occurrence; each group keeps one orientation (a face used both ways is two groups).
+    ``shifts, others``: the places split by :func:`_translations`.
     """
     from OCP.OCP.collections import (
         IndexedMap_TopoDS_Shape_TopTools_ShapeMapHasher as IndexedMap,
@@ -112,7 +115,7 @@ def _occurrences(shape):
         else:
             groups[key] = (f, [f.Location()])
         ex.Next()
-    return list(groups.values())
+    return [(f, places, *_translations(places)) for f, places in groups.values()]
 
 
 def _translations(places) -> tuple[list[tuple[float, float, float]], list]:
@@ -173,10 +176,10 @@ def is_valid(shape, groups=None) -> bool:
         solids.Next()
     if not single:
         return bool(BRepCheck_Analyzer(shape, True, False).IsValid())
-    groups = _occurrences(shape) if groups is None else groups
+    groups = placed_faces(shape) if groups is None else groups
     if not groups:
         return False
-    for face, places in groups:
+    for face, places, _shifts, _others in groups:
         if not all(_rigid(p) for p in places):
             return False
         if not BRepCheck_Analyzer(face, True, False).IsValid():
@@ -218,8 +221,7 @@ def shape_volume(shape, groups=None) -> float:
     origin, units = gp_Pnt(0.0, 0.0, 0.0), (gp_Pnt(1.0, 0.0, 0.0), gp_Pnt(0.0, 1.0, 0.0), gp_Pnt(0.0, 0.0, 1.0))
     plain = TopLoc_Location()
     total = 0.0
-    for face, places in (_occurrences(shape) if groups is None else groups):
-        shifts, others = _translations(places)
+    for face, _places, shifts, others in (placed_faces(shape) if groups is None else groups):
         total += sum(cone(face.Located(p), origin) for p in others)
         if shifts:
             home = face.Located(plain)
@@ -240,7 +242,7 @@ def shape_bounds(shape, groups=None) -> tuple[float, float, float, float, float,
     the cylinder), so a B-spline face whose pole box reaches past the running box is measured
     again on the surface itself (``AddOptimal``).  The result equals ``AddOptimal`` of the whole
     shape at a third of its cost (1.1 s on the proximal outer tube, measured).  A face placed at
-    several translations (``groups`` of :func:`_occurrences`) is measured once and its box moved
+    several translations (``groups`` of :func:`placed_faces`) is measured once and its box moved
     to each place: the box of a translated face is the translated box.
     """
     from OCP.Bnd import Bnd_Box
@@ -269,8 +271,7 @@ def shape_bounds(shape, groups=None) -> tuple[float, float, float, float, float,
 
     plain = TopLoc_Location()
     splines = []
-    for face, places in (_occurrences(shape) if groups is None else groups):
-        shifts, others = _translations(places)
+    for face, _places, shifts, others in (placed_faces(shape) if groups is None else groups):
         todo = [(TopoDS.Face(face.Located(plain)), shifts)] if shifts else []
         todo += [(TopoDS.Face(face.Located(p)), [(0.0, 0.0, 0.0)]) for p in others]
         for f, at in todo:
@@ -295,7 +296,7 @@ def check_shape(shape, *, R_o: float, length: float, N: int, volume_analytic: fl
     ``[-R_o, R_o]² × [0, length]``.  ``passed``: all of them within ``volume_rel`` / ``bbox_abs``
     and ``through_holes == hole_wires == N``.
     """
-    groups = _occurrences(shape)
+    groups = placed_faces(shape)
     valid = is_valid(shape, groups)
     topo = topology_counts(shape)
     volume = shape_volume(shape, groups)

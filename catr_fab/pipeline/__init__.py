@@ -86,11 +86,16 @@ def _sha256(path: Path) -> str:
 
 #: Stages run in other processes alongside the first one's: each depends only on the design, and
 #: no stage of another process reads their results (the final stages, which do, run after all).
-#: One process per group; a group with an option runs in its own process only when the option is
-#: set (else in the first process: ``step`` without ``--step`` does nothing).
-BACKGROUND_GROUPS: tuple[tuple[frozenset, str | None], ...] = (
-    (frozenset({"job", "stiffness", "optimise", "mesh", "inspect"}), None),
-    (frozenset({"step"}), "step"),
+#: One process per group, its stages in the group's order; a group with an option runs in its own
+#: process only when the option is set, else in the first one (``step`` without ``--step`` does
+#: nothing, and ``tolerance`` then stays with the first process).  The split balances the paper
+#: design on 2 cores (CPU seconds per process, warm stiffness cache, measured): first process
+#: 3.5 (its figures, and the stiffness report, which draws with the matplotlib those figures
+#: import anyway), the meshes' process 2.6, the STEP process 1.9 + tolerance 0.3
+#: (benchmarks/README.md).
+BACKGROUND_GROUPS: tuple[tuple[tuple[str, ...], str | None], ...] = (
+    (("job", "optimise", "mesh", "inspect"), None),
+    (("step", "tolerance"), "step"),
 )
 
 
@@ -220,7 +225,8 @@ def run_build(robot: Robot, dest: Path, options: dict | None = None, progress=No
     try:
         import multiprocessing
 
-        groups = [[(n, f) for n, f in STAGES if n in g] for g, option in BACKGROUND_GROUPS
+        named = dict(STAGES)
+        groups = [[(n, named[n]) for n in g if n in named] for g, option in BACKGROUND_GROUPS
                   if option is None or ctx.options.get(option)]
         groups = [g for g in groups if g]
         away = {n for g in groups for n, _ in g}
