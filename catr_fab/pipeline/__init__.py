@@ -84,19 +84,28 @@ def _sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-#: Stages run in other processes alongside the first one's: each depends only on the design, and
-#: no stage of another process reads their results (the final stages, which do, run after all).
-#: One process per group, its stages in the group's order; a group with an option runs in its own
-#: process only when the option is set, else in the first one (``step`` without ``--step`` does
-#: nothing, and ``tolerance`` then stays with the first process).  The split balances the paper
-#: design on 2 cores (CPU seconds per process, warm stiffness cache, measured): first process
-#: 3.5 (its figures, and the stiffness report, which draws with the matplotlib those figures
-#: import anyway), the meshes' process 2.6, the STEP process 1.9 + tolerance 0.3
-#: (benchmarks/README.md).
-BACKGROUND_GROUPS: tuple[tuple[tuple[str, ...], str | None], ...] = (
-    (("job", "optimise", "mesh", "inspect"), None),
-    (("step", "tolerance"), "step"),
-)
+#: The stages run in other processes alongside the first one's, per kind of build: each depends
+#: only on the design, and no stage of another process reads their results (the final stages,
+#: which do, run after all).  ``(stages, shares_imports)``: one process per group, its stages in
+#: the group's order; a group that shares imports is forked after :data:`SHARED_IMPORTS`.  The
+#: layouts balance the paper design on 2 cores (CPU seconds per process, warm stiffness cache,
+#: measured; benchmarks/README.md): without STEP the first process 3.2 (its figures and the
+#: report) and the other 2.5; with STEP the first 3.3, the meshes' 2.2 and the STEP process 2.2
+#: with the tolerance sweep and the programs, which fit in its time.
+LAYOUTS: dict[str, tuple[tuple[tuple[str, ...], bool], ...]] = {
+    "default": ((("job", "tolerance", "stiffness", "optimise", "mesh", "inspect"), False),),
+    "step": ((("step", "tolerance", "job"), False), (("stiffness", "optimise", "mesh", "inspect"), True)),
+}
+
+#: Modules the first process imports before it forks a group that shares imports (the meshes'
+#: process needs them too: the optimiser's front figure, the mesh builder), so that the fork
+#: shares them instead of each process importing its own (about 0.6 s of CPU, measured).  Only
+#: worth it while another process runs: with STEP, the STEP process (which needs none of them)
+#: is forked first and works while they load (first build 4.45 s against 4.77 s, median of 5);
+#: without STEP the second core would wait (3.86 s against 4.04 s), so the default build does
+#: not share.
+SHARED_IMPORTS = ("matplotlib.pyplot", "scipy.optimize", "scipy.sparse.linalg", "scipy.spatial", "manifold3d",
+                  "shapely")
 
 
 def _run_in_child(robot: Robot, out: Path, options: dict, stages) -> tuple[dict, list]:
@@ -226,21 +235,29 @@ def run_build(robot: Robot, dest: Path, options: dict | None = None, progress=No
         import multiprocessing
 
         named = dict(STAGES)
-        groups = [[(n, named[n]) for n in g if n in named] for g, option in BACKGROUND_GROUPS
-                  if option is None or ctx.options.get(option)]
-        groups = [g for g in groups if g]
-        away = {n for g in groups for n, _ in g}
+        layout = LAYOUTS["step" if ctx.options.get("step") else "default"]
+        groups = [([(n, named[n]) for n in g if n in named], shares) for g, shares in layout]
+        groups = [(g, shares) for g, shares in groups if g]
+        away = {n for g, _ in groups for n, _ in g}
         foreground = [(n, f) for n, f in STAGES if n not in away]
-        pool, futures = None, []
+        pools, futures = [], []
         if groups and ctx.options.get("parallel", True) and "fork" in multiprocessing.get_all_start_methods():
             # The mesh and STEP stages are independent of the others and heavy: run them in other
             # processes while this one runs the rest (issue 7: ≤ 5 s).  "fork", not "spawn": a
             # spawned child re-imports the caller's __main__ (a script without a main guard, or
-            # stdin, breaks) and pays every import again.
+            # stdin, breaks) and pays every import again.  One pool per group: a fork pool starts
+            # its workers at the first submit, and a sharing group must start after the imports.
+            import importlib
             from concurrent.futures import ProcessPoolExecutor
 
-            pool = ProcessPoolExecutor(len(groups), mp_context=multiprocessing.get_context("fork"))
-            futures = [pool.submit(_run_in_child, ctx.robot, ctx.out, ctx.options, g) for g in groups]
+            imported = False
+            for g, shares in sorted(groups, key=lambda item: item[1]):   # the sharing groups last
+                if shares and not imported:
+                    for module in SHARED_IMPORTS:
+                        importlib.import_module(module)
+                    imported = True
+                pools.append(ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")))
+                futures.append(pools[-1].submit(_run_in_child, ctx.robot, ctx.out, ctx.options, g))
         else:
             foreground = list(STAGES)
         try:
@@ -254,7 +271,7 @@ def run_build(robot: Robot, dest: Path, options: dict | None = None, progress=No
                 for name, dt, names in child_stages:
                     record(name, dt, [tmp / n for n in names])
         finally:
-            if pool is not None:
+            for pool in pools:
                 pool.shutdown(wait=True, cancel_futures=True)
         for name, fn in FINAL_STAGES:
             t0 = time.perf_counter()
