@@ -4,8 +4,9 @@ Written directly from the OCP shapes of :mod:`catr_fab.mesh.brep`, entity by ent
 through OCC's ``STEPControl_Writer``: on the proximal outer tube (3962 faces) that writer took
 2.6 s and wrote 14 MB without pcurves, 28 MB with them (measured; the four paper tubes took
 19 s, before any assembly), and it stamps the header with the time.  This writer walks the
-topology once, shares every repeated point, direction and placement, and writes the same bytes
-for the same design on every machine:
+topology once (a tube's repeated cells replayed, :mod:`catr_fab.io.step_replay`), shares every
+repeated point, direction and placement, and writes the same bytes for the same design on every
+machine:
 
 * **Header**: ``FILE_NAME`` carries the file's own name, a fixed time stamp
   (:data:`TIME_STAMP`, or ``SOURCE_DATE_EPOCH`` when set, the reproducible-builds convention) and

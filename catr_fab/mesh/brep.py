@@ -41,9 +41,9 @@ placed ``k`` pitches up by a ``TopLoc_Location``, OCC's way of using one face at
 of ``N`` slits holds a few distinct faces per contour segment, not ``N``: building takes
 milliseconds, and the checks analyse each distinct face once (every placement is the same face
 moved rigidly) while the shell is checked closed and oriented with every face at every place.
-No boolean, no sewing.  The faces are assembled with ``BRep_Builder`` into one closed shell and one solid;
-every edge carries its 3D curve and one pcurve per face, all with the same parameter, and the
-shell is consistently oriented (outward normals), which
+No boolean, no sewing.  The faces are assembled with ``BRep_Builder`` into one closed shell and
+one solid; every edge carries its 3D curve and one pcurve per face, all with the same parameter,
+and the shell is consistently oriented (outward normals), which
 :func:`catr_fab.mesh.brep_check.check_solid` verifies with ``BRepCheck``.
 
 Frame: the tube frame of docs/model.md §1.4 (axis ``z``, base end at ``z = 0``), mm.

@@ -157,7 +157,7 @@ def is_valid(shape, groups=None) -> bool:
     proximal inner tube against 0.1 s, measured); ``tests/test_step.py`` shows both agree, on
     valid solids and on broken ones.  A solid of several shells (voids: their nesting and
     orientation are the analyser's solid checks) and any other shape go to the whole-shape
-    analyser.
+    analyser.  ``groups``: :func:`placed_faces` of ``shape``, when already made.
     """
     from OCP.BRepCheck import BRepCheck_Analyzer, BRepCheck_NoError, BRepCheck_Shell
     from OCP.TopAbs import TopAbs_SHELL, TopAbs_SOLID
@@ -205,6 +205,7 @@ def shape_volume(shape, groups=None) -> float:
     axis ``a``.  So a face costs two or three integrations however often it occurs; the Gauss
     rule is linear in its integrand, so the sum equals ``VolumeProperties`` of the whole shape to
     round-off (``tests/test_step.py``).  A place that is not a translation is integrated as it is.
+    ``groups``: :func:`placed_faces` of ``shape``, when already made.
     """
     from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
     from OCP.gp import gp_Pnt
