@@ -10,6 +10,8 @@ holds exactly (docs/model.md §4, §8).
 
 from __future__ import annotations
 
+import functools
+
 import math
 import re
 import tomllib
@@ -136,7 +138,13 @@ def is_bench_segment(segment) -> bool:
     Table IV (docs/model.md §7.2) holds only for that segment, whatever the design is called;
     elsewhere there is no measurement to compare with (and its loads can fold a longer segment).
     """
-    return segment == load_design(None).segments[0]
+    return segment == _bench_segment()
+
+
+@functools.lru_cache(maxsize=1)
+def _bench_segment():
+    """The embedded design's proximal segment, parsed once (segments are immutable)."""
+    return load_design(None).segments[0]
 
 
 def _key(key: str) -> str:
