@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from catr_fab.cli.common import check_chord, design_arg, emit_json, load, output_dir
+from catr_fab.cli.common import check_chord, design_arg, emit_json, load, output_dir, progress_bar, quiet_run
 
 __all__ = ["register", "cmd_build", "cmd_report"]
 
@@ -16,25 +16,16 @@ def cmd_build(args) -> int:
     robot = load(args)
     dest = Path(args.output) if args.output else Path("outputs") / robot.name
     check_chord(args.chord)  # run_build checks dest itself before any work
-    quiet = args.quiet or args.json or not sys.stderr.isatty()
-    progress = None
-    live = None
-    if not quiet:
-        from rich.progress import Progress
-
-        live = Progress(transient=True)
-        live.start()
-        task = live.add_task(f"building {robot.name}", total=len(STAGES) + len(FINAL_STAGES))
+    with progress_bar(quiet_run(args)) as bar:
+        steps, done = len(STAGES) + len(FINAL_STAGES), []
 
         def progress(name, dt):
-            live.update(task, advance=1, description=f"{name} done ({dt:.2f} s)")
+            done.append(name)
+            bar.update("build", len(done), steps, f"{name} done ({dt:.2f} s)")
 
-    try:
         summary = run_build(robot, dest, options={"chord": getattr(args, "chord", None),
-                                                  "step": bool(getattr(args, "step", False))}, progress=progress)
-    finally:
-        if live is not None:
-            live.stop()
+                                                  "step": bool(getattr(args, "step", False))},
+                            progress=progress if bar is not None else None)
     if args.json:
         emit_json(summary)
     else:

@@ -1,11 +1,14 @@
-"""Helpers every ``catr-fab`` command shares: loading the design, JSON on stdout, output folders."""
+"""Helpers every ``catr-fab`` command shares: loading the design, JSON on stdout, output folders,
+the progress bar."""
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from pathlib import Path
 
-__all__ = ["version", "load", "emit_json", "output_dir", "length_bounds", "check_chord", "design_arg"]
+__all__ = ["version", "load", "emit_json", "output_dir", "length_bounds", "check_chord", "design_arg",
+           "progress_bar", "ProgressTasks", "quiet_run"]
 
 
 def design_arg(sp) -> None:
@@ -60,3 +63,43 @@ def check_chord(chord) -> None:
     if not (ARC_CHORD <= chord < 0.1):
         raise InputError(f"--chord = {chord!r} mm: must lie in [{ARC_CHORD:g}, 0.1) mm (finer facets than the "
                          f"{ARC_CHORD:g} mm the slit arcs are flattened to add triangles, not accuracy)")
+
+
+def quiet_run(args) -> bool:
+    """Whether a command shows no progress: ``--quiet``, ``--json``, or stderr is not a terminal."""
+    return bool(getattr(args, "quiet", False) or getattr(args, "json", False) or not sys.stderr.isatty())
+
+
+class ProgressTasks:
+    """The tasks of one progress bar (:func:`progress_bar`), by key, made on first use."""
+
+    def __init__(self, live):
+        self._live = live
+        self._ids: dict = {}
+
+    def update(self, key, completed: float, total: float, description: str) -> None:
+        """Show task ``key`` at ``completed`` of ``total`` with ``description``."""
+        if key not in self._ids:
+            self._ids[key] = self._live.add_task(description, total=total)
+        self._live.update(self._ids[key], completed=completed, total=total, description=description)
+
+
+@contextlib.contextmanager
+def progress_bar(quiet: bool, unit: str | None = None):
+    """A transient rich progress bar on stderr while the block runs: yields its
+    :class:`ProgressTasks`, or ``None`` when ``quiet``.  ``unit`` adds a "done/total unit" count
+    and the elapsed time to the bar."""
+    if quiet:
+        yield None
+        return
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    columns = ((TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total} " + unit),
+                TimeElapsedColumn()) if unit else Progress.get_default_columns())
+    live = Progress(*columns, transient=True, console=Console(stderr=True))
+    live.start()
+    try:
+        yield ProgressTasks(live)
+    finally:
+        live.stop()

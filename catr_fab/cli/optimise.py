@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from catr_fab.cli.common import design_arg, emit_json, load, output_dir
+from catr_fab.cli.common import design_arg, emit_json, load, output_dir, progress_bar, quiet_run
 
 __all__ = ["register", "cmd_optimise"]
 
@@ -17,27 +17,13 @@ def cmd_optimise(args) -> int:
     robot = load(args)
     pick = parse_pick(args.pick)
     out = output_dir(args.output, files=("pareto.csv", "design.toml", "front.svg", "front.png", "summary.json"))
-    quiet = args.quiet or args.json or not sys.stderr.isatty()
-    live = progress = None
-    if not quiet:
-        from rich.progress import Progress
-
-        live = Progress(transient=True)
-        live.start()
-        tasks = {}
-
+    with progress_bar(quiet_run(args)) as bar:
         def progress(k, done, total):
-            if k not in tasks:
-                tasks[k] = live.add_task(f"{robot.segments[k].name}: tracing the front", total=total)
-            live.update(tasks[k], completed=done)
+            bar.update(k, done, total, f"{robot.segments[k].name}: tracing the front")
 
-    try:
         result = optimise_robot(robot, args.formulation, pick=pick, material=args.material,
                                 kerf=args.kerf, max_points=args.points, theta_max=args.theta_max,
-                                progress=progress)
-    finally:
-        if live is not None:
-            live.stop()
+                                progress=progress if bar is not None else None)
     from catr_fab.report.front import front_files
 
     files, summary = write_optimise_outputs(result, out, front_files(result))

@@ -4,29 +4,9 @@ from __future__ import annotations
 
 import sys
 
-from catr_fab.cli.common import design_arg, emit_json, load, output_dir
+from catr_fab.cli.common import design_arg, emit_json, load, output_dir, progress_bar, quiet_run
 
 __all__ = ["register", "cmd_stiffness"]
-
-
-def _progress(quiet: bool):
-    """A rich progress bar (one task per tube, three meshes each) on stderr, or nothing."""
-    if quiet:
-        return None, None
-    from rich.console import Console
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
-    live = Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total} meshes"),
-                    TimeElapsedColumn(), transient=True, console=Console(stderr=True))
-    live.start()
-    tasks = {}
-
-    def progress(name, done, total):
-        if name not in tasks:
-            tasks[name] = live.add_task(f"{name}: FE solve", total=total)
-        live.update(tasks[name], completed=done)
-
-    return live, progress
 
 
 def _print_result(out) -> None:
@@ -71,16 +51,16 @@ def cmd_stiffness(args) -> int:
     robot = load(args)
     out_dir = output_dir(args.output, files=("stiffness.json",)) if args.output else None
     cache = False if args.no_cache else args.cache
-    live, progress = _progress(args.quiet or args.json or not sys.stderr.isatty())
-    try:
+    with progress_bar(quiet_run(args), unit="meshes") as bar:
+        def progress(name, done, total):
+            bar.update(name, done, total, f"{name}: FE solve")
+
+        shown = progress if bar is not None else None
         if args.plain:
-            recs = stiffness_records(robot, args.level, cache, progress, args.tube, kind="plain")
+            recs = stiffness_records(robot, args.level, cache, shown, args.tube, kind="plain")
             out = plain_json(list(recs.values()), args.level)
         else:
-            out = stiffness_result(robot, args.level, cache, progress, args.tube)
-    finally:
-        if live is not None:
-            live.stop()
+            out = stiffness_result(robot, args.level, cache, shown, args.tube)
     if out_dir is not None:
         from catr_fab.io.atomic import write_text
 

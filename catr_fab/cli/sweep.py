@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from catr_fab.cli.common import design_arg, emit_json, load, output_dir
+from catr_fab.cli.common import design_arg, emit_json, load, output_dir, progress_bar, quiet_run
 
 __all__ = ["register", "cmd_sweep"]
 
@@ -32,23 +32,11 @@ def cmd_sweep(args) -> int:
             raise InputError("--tolerances: applies to `sweep tolerance`; a design sweep reads --grid GRID.toml")
         space = load_grid(args.grid) if args.grid is not None else None
         plan = make_plan("design", robot, args.samples, args.seed, args.chunk, space=space)
-    quiet = args.quiet or args.json or not sys.stderr.isatty()
-    live = progress = None
-    if not quiet:
-        from rich.progress import Progress
-
-        live = Progress(transient=True)
-        live.start()
-        task = live.add_task(f"{plan.kind} sweep: {plan.samples:,} samples", total=plan.n_chunks)
-
+    with progress_bar(quiet_run(args)) as bar:
         def progress(done, total):
-            live.update(task, completed=done)
+            bar.update("sweep", done, total, f"{plan.kind} sweep: {plan.samples:,} samples")
 
-    try:
-        result = run_plan(plan, args.scheduler, progress=progress)
-    finally:
-        if live is not None:
-            live.stop()
+        result = run_plan(plan, args.scheduler, progress=progress if bar is not None else None)
     files, summary = write_outputs(result, out, svg=not args.no_svg)
     if args.json:
         emit_json(summary)
