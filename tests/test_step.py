@@ -300,6 +300,25 @@ def test_replayed_cells_are_the_walked_entities(paper_robot, index):
     assert replayed.solid_id == replayed.next_id - 1
 
 
+@pytest.mark.parametrize("N", [1, 2, 3, 4, 6])
+def test_few_slits_make_exact_solids_and_files(paper_robot, N):
+    """One slit (a single band), two (first and last cell, no middle), three (one placed cell),
+    four and six (the writer replays from the fourth cell): every solid passes its checks and
+    its STEP block names every face once."""
+    seg = paper_robot.segments[0]
+    tube = seg.outer
+    s = tube.slits
+    H = 1.0 + N * s.pitch + 1.0
+    shape, cells = brep.build_tube_solid(tube.R_o, tube.R_i, H, 1.0, pattern.slit_contour(tube, seg.length, 0),
+                                         s.pitch, N, cells=True)
+    c = check_shape(shape, R_o=tube.R_o, length=H, N=N,
+                    volume_analytic=brep.analytic_volume(tube.R_o, tube.R_i, H, N, pattern.region_area(tube)))
+    assert c["passed"] is True, c
+    block = step.brep_block(shape, "t", cells=cells)
+    assert sum(_canonical_faces(block).values()) == topology_counts(shape)["faces"]
+    assert _canonical_faces(block) == _canonical_faces(step.brep_block(shape, "t"))
+
+
 def test_uncut_tube_is_an_annulus():
     shape = brep.build_tube_solid(1.0, 0.5, 2.0, 0.5, None, 1.0, 0)
     assert shape_volume(shape) == pytest.approx(math.pi * 0.75 * 2.0, rel=1e-12)
