@@ -8,9 +8,9 @@ its own, under the sha256 of
   the exact slit contour (every vertex and bulge, as the doubles they are), the spine angle;
 * its name (the solid carries it);
 * the code that turns them into entities and checks: the source of the modules in
-  :data:`_CODE` (pattern, slit formulas, B-rep builder, checks, writer and its cell replay,
-  tolerances), and the
-  installed OCP (``cadquery-ocp-novtk`` or ``cadquery-ocp``) and numpy versions,
+  :data:`_CODE` (pattern, slit formulas, B-rep builder and its contour segments, checks, writer
+  and its cell replay, tolerances), and the installed OCP (``cadquery-ocp-novtk`` or
+  ``cadquery-ocp``) and numpy versions,
 
 so renaming the design, editing a report option or another segment re-writes nothing, and any
 change of geometry or code writes again.  The first entity id of a tube follows the sizes of
@@ -52,8 +52,9 @@ STEP_CACHE_VERSION = 1
 STEP_CACHE_LIMIT = 2_000_000_000
 
 #: The modules whose source is part of the key: they make the contour, the entities and the checks.
-_CODE = ("catr_fab.fabrication.pattern", "catr_fab.physics.slit", "catr_fab.mesh.brep", "catr_fab.mesh.brep_check",
-         "catr_fab.io.step", "catr_fab.io.step_replay", "catr_fab.io.step_files", "catr_fab.tolerances")
+_CODE = ("catr_fab.fabrication.pattern", "catr_fab.physics.slit", "catr_fab.mesh.brep", "catr_fab.mesh.brep_segments",
+         "catr_fab.mesh.brep_check", "catr_fab.io.step", "catr_fab.io.step_replay", "catr_fab.io.step_files",
+         "catr_fab.tolerances")
 
 #: Installed packages whose version is part of the key (OCP as either of its distributions).
 _PACKAGES = (("ocp", ("cadquery-ocp-novtk", "cadquery-ocp")), ("numpy", ("numpy",)))

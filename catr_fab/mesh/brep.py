@@ -58,6 +58,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from catr_fab.errors import GeometryError
+from catr_fab.mesh.brep_segments import ContourSegment, contour_segments, curve2d
 from catr_fab.tolerances import GEOMETRY_ABS
 
 __all__ = [
@@ -82,7 +83,6 @@ CURVE_TOL = 1e-9
 EDGE_TOL = 1e-7
 
 _TWO_PI = 2.0 * math.pi
-_PLATEAU_ABS = 1e-12  # mm: a contour line whose ends differ less in v is a plateau (round-off is ~1e-15)
 _MAX_DEGREE = 14      # B-spline degree allowed to a segment fit: one span per segment at CURVE_TOL
 _MAX_SEGMENTS = 30
 
@@ -128,88 +128,6 @@ def analytic_volume(R_o: float, R_i: float, length: float, N: int, region_area: 
     return math.pi * a * length - N * region_area / R_o * a / 2.0
 
 
-# ------------------------------------------------------------------------ contour segments
-
-
-@dataclass(frozen=True)
-class _Seg:
-    """One contour segment in the cylinders' parameters ``(U, V) = (φ - spine angle, z)``.
-
-    kind : "plateau" (constant V), "line" (a helix) or "arc".  t0, t1 : its parameter range on
-    its 2D curve (increasing along the contour).  sense : +1/-1, the U direction of a plateau.
-    start : (U, V) of its first vertex.  data : what :func:`_curve2d` needs.
-    """
-
-    kind: str
-    t0: float
-    t1: float
-    sense: float
-    start: tuple[float, float]
-    data: tuple
-
-
-def _segments(points: np.ndarray, bulges: np.ndarray, R_o: float, base: float) -> list[_Seg]:
-    """The contour's segments (DXF bulge convention) mapped to ``U = u / R_o``, ``V = base + v``."""
-    m = len(points)
-    out = []
-    for i in range(m):
-        A, C = points[i], points[(i + 1) % m]
-        b = float(bulges[i])
-        UA, VA = float(A[0]) / R_o, float(A[1]) + base
-        UB, VB = float(C[0]) / R_o, float(C[1]) + base
-        if b == 0.0 and abs(VA - VB) <= _PLATEAU_ABS:
-            # A plateau (constant v, up to the round-off of the offset construction).
-            VA = VB = 0.5 * (VA + VB)
-            sense = 1.0 if UB > UA else -1.0
-            # Parameter = U (sense +1) or 2π - U (sense -1): the angle parameter of the 3D circle.
-            t0, t1 = (UA, UB) if sense > 0 else (_TWO_PI - UA, _TWO_PI - UB)
-            out.append(_Seg("plateau", t0, t1, sense, (UA, VA), (VA,)))
-        elif b == 0.0:
-            dU, dV = UB - UA, VB - VA
-            L = math.hypot(dU, dV)
-            out.append(_Seg("line", 0.0, L, 0.0, (UA, VA), (UA, VA, dU / L, dV / L)))
-        else:
-            phi = 4.0 * math.atan(b)
-            ch = C - A
-            c = math.hypot(float(ch[0]), float(ch[1]))
-            r = c / (2.0 * math.sin(abs(phi) / 2.0))
-            mid = (A + C) / 2.0
-            left = np.array([-ch[1], ch[0]]) / c
-            centre = mid + left * (c / 2.0) / math.tan(phi / 2.0)
-            a0 = math.atan2(float(A[1] - centre[1]), float(A[0] - centre[0]))
-            sgn = 1.0 if phi > 0 else -1.0
-            Cu, Cv = float(centre[0]) / R_o, float(centre[1]) + base
-            # The circle (u, v) = R_o C + r (cos θ, sin θ) is the ellipse (U, V) = C + (r/R_o cos θ, r sin θ).
-            if r / R_o >= r:          # major axis along U: t = sgn θ
-                t0 = sgn * a0
-                data = (Cu, Cv, (1.0, 0.0), (0.0, sgn), r / R_o, r)
-            else:                     # major axis along V: θ = π/2 + sgn t
-                t0 = sgn * (a0 - math.pi / 2.0)
-                data = (Cu, Cv, (0.0, 1.0), (-sgn, 0.0), r, r / R_o)
-            t0 %= _TWO_PI             # OCC normalises a periodic curve's range into [0, 2π) ...
-            if t0 > _TWO_PI - 1e-12:  # ... and rounds 2π - 1e-14 to 0
-                t0 = 0.0
-            out.append(_Seg("arc", t0, t0 + abs(phi), 0.0, (UA, VA), data))
-    return out
-
-
-def _curve2d(seg: _Seg, dz: float):
-    """The segment's exact curve in the cylinders' ``(U, V)`` parameters, moved by ``dz`` in V."""
-    from OCP.Geom2d import Geom2d_Ellipse, Geom2d_Line
-    from OCP.gp import gp_Ax22d, gp_Dir2d, gp_Pnt2d
-
-    if seg.kind == "plateau":
-        (V,) = seg.data
-        if seg.sense > 0:
-            return Geom2d_Line(gp_Pnt2d(0.0, V + dz), gp_Dir2d(1.0, 0.0))
-        return Geom2d_Line(gp_Pnt2d(_TWO_PI, V + dz), gp_Dir2d(-1.0, 0.0))
-    if seg.kind == "line":
-        UA, VA, du, dv = seg.data
-        return Geom2d_Line(gp_Pnt2d(UA, VA + dz), gp_Dir2d(du, dv))
-    Cu, Cv, X, Y, major, minor = seg.data
-    return Geom2d_Ellipse(gp_Ax22d(gp_Pnt2d(Cu, Cv + dz), gp_Dir2d(*X), gp_Dir2d(*Y)), major, minor)
-
-
 # ------------------------------------------------------------------------------ the builder
 
 
@@ -238,7 +156,7 @@ class _Builder:
         ax3 = gp_Ax3(gp_Pnt(0.0, 0.0, 0.0), gp_Dir(0.0, 0.0, 1.0), self.xs)
         self.S_o = Geom_CylindricalSurface(ax3, R_o)
         self.S_i = Geom_CylindricalSurface(ax3, R_i)
-        self.segs = _segments(points, bulges, R_o, base) if N > 0 else []
+        self.segs = contour_segments(points, bulges, R_o, base) if N > 0 else []
         self.cell_run = None
 
     # -- small topology helpers
@@ -291,11 +209,11 @@ class _Builder:
         return self.step.Powered(k) if k else self.loc
 
     # -- slit 0's geometry, reused (translated) by every slit
-    def _template(self, seg: _Seg) -> dict:
+    def _template(self, seg: ContourSegment) -> dict:
         """Slit 0's curves and wall for one contour segment.
 
         A plateau has exact geometry: circle arcs on both cylinders and a plane at ``z``
-        constant.  A helix or an arc: its exact pcurve (:func:`_curve2d`), the outer 3D B-spline
+        constant.  A helix or an arc: its exact pcurve (:func:`catr_fab.mesh.brep_segments.curve2d`), the outer 3D B-spline
         fitted to it on the outer cylinder (one span), the wall as that curve swept radially (its
         poles scaled by ``R_i / R_o`` form the inner row) and the inner 3D curve as the wall's
         inner row.  Faces of one span and edges of one conic keep ``BRepGProp``'s fixed-order
@@ -320,19 +238,19 @@ class _Builder:
         if seg.kind == "plateau":
             (V,) = first.data
             s = first.sense
-            # Axis -z runs the angle parameter backwards: 2π - θ = U (see _segments).
+            # Axis -z runs the angle parameter backwards: 2π - θ = U (see catr_fab.mesh.brep_segments).
             axis = gp_Dir(0.0, 0.0, s)
             c_o, c_i = (Geom_Circle(gp_Ax2(gp_Pnt(0.0, 0.0, V), axis, self.xs), R) for R in (self.R_o, self.R_i))
             U0, U1 = first.start[0], (_TWO_PI - first.t1 if s < 0 else first.t1)
             # Plane frame (x', y') = (r cos U, r sin U); the circles run with the contour.
             ax = gp_Ax22d(gp_Pnt2d(0.0, 0.0), gp_Dir2d(1.0, 0.0), gp_Dir2d(0.0, s))
-            return {"c2d": _curve2d(first, 0.0), "t0": first.t0, "t1": first.t1, "outer": c_o, "inner": c_i,
+            return {"c2d": curve2d(first), "t0": first.t0, "t1": first.t1, "outer": c_o, "inner": c_i,
                     "wall": Geom_Plane(gp_Ax3(gp_Pnt(0.0, 0.0, V), gp_Dir(0.0, 0.0, 1.0), self.xs)),
                     "on_wall": (Geom2d_Circle(ax, self.R_i), Geom2d_Circle(ax, self.R_o),
                                 Geom2d_Line(gp_Pnt2d(0.0, 0.0), gp_Dir2d(math.cos(U0), math.sin(U0))),
                                 Geom2d_Line(gp_Pnt2d(0.0, 0.0), gp_Dir2d(math.cos(U1), math.sin(U1)))),
                     "face_forward": s > 0}
-        c2d = _curve2d(seg, 0.0)
+        c2d = curve2d(seg)
         k0, k1 = seg.t0, seg.t1
         e = BRepBuilderAPI_MakeEdge(c2d, self.S_o, k0, k1).Edge()
         if not BRepLib.BuildCurves3d_s(e, CURVE_TOL, GeomAbs_C1, _MAX_DEGREE, _MAX_SEGMENTS):
