@@ -37,6 +37,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from catr_fab.io.step_replay import cell_rule
+from catr_fab.mesh.brep_check import translation
 
 __all__ = [
     "SCHEMA",
@@ -383,36 +384,30 @@ def brep_block(shape, name: str, first_id: int = FIRST_BLOCK_ID, cells=None) -> 
     while fx.More():
         shell_faces.append(TopoDS.Face(fx.Current()))
         fx.Next()
-    faces = []
     first, size, count = cells if cells else (0, 0, 0)
     if count < 4 or first + count * size > len(shell_faces):
         faces = [face(f) for f in shell_faces]
     else:
         # Cells 0, 1 and 2 of the run by the walk; the rule learnt from 1 -> 2 writes the rest
-        # (catr_fab.io.step_replay): cell 1 is the first whose cell below is itself a copy.
-        marks = {}
-        for i, f in enumerate(shell_faces[:first + 3 * size]):
-            if i in (first + size, first + 2 * size):
-                marks[i] = (len(b.lines), b.next, len(faces))
-            faces.append(face(f))
-        (l1, n1, _), (l2, n2, f2) = marks[first + size], marks[first + 2 * size]
+        # (catr_fab.io.step_replay): cell 1 is the first whose cell below is itself a copy.  The
+        # walk adds one line per entity, so a cell's lines are its ids.
+        faces = [face(f) for f in shell_faces[:first + size]]
+        l1 = len(b.lines)
+        faces += [face(f) for f in shell_faces[first + size:first + 2 * size]]
+        l2, n2, f2 = len(b.lines), b.next, len(faces)
+        faces += [face(f) for f in shell_faces[first + 2 * size:first + 3 * size]]
         l3, n3 = len(b.lines), b.next
 
         def moved(j):      # placement of cell j from cell 2, mm
             return _delta(shell_faces[first + j * size].Location(), shell_faces[first + 2 * size].Location())
 
-        rule = None
-        if n3 - n2 == n2 - n1 and l3 - l2 == n3 - n2:
-            rule = cell_rule(b.lines[l1:l2], b.lines[l2:l3], n3 - n2, b.coords,
-                             _delta(shell_faces[first + 2 * size].Location(), shell_faces[first + size].Location()),
-                             b.real)
+        rule = cell_rule(b.lines[l1:l2], b.lines[l2:l3], l3 - l2, b.coords, tuple(-x for x in moved(1)), b.real)
         if rule is None:
             faces += [face(f) for f in shell_faces[first + 3 * size:]]
         else:
             cell_faces = faces[f2:]
-            real = b.real
             for j in range(3, count):
-                b.lines.append(rule.text(j - 2, moved(j), real))
+                b.lines.append(rule.text(j - 2, moved(j), b.real))
                 faces += [n + (j - 2) * rule.size for n in cell_faces]
             b.next = n3 + (count - 3) * rule.size
             # The cell after the run meets the last copy: its vertices and edges get their ids.
@@ -440,13 +435,10 @@ def _shift(location):
     """``None`` for no placement, else the translation ``(dx, dy, dz)`` of ``location`` (mm)."""
     if location.IsIdentity():
         return None
-    from OCP.gp import gp_TrsfForm
-
-    t = location.Transformation()
-    if t.Form() != gp_TrsfForm.gp_Translation:
+    t = translation(location)
+    if t is None:
         raise TypeError("STEP writer: a sub-shape placed by more than a translation is not supported")
-    v = t.TranslationPart()
-    return (v.X(), v.Y(), v.Z())
+    return t
 
 
 def _bool(x: bool) -> str:

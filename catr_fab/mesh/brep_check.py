@@ -14,7 +14,7 @@ import math
 from catr_fab.tolerances import STEP_BBOX_ABS, STEP_VOLUME_REL
 
 __all__ = ["check_shape", "check_solid", "hole_wires", "is_valid", "placed_faces", "shape_bounds", "shape_volume",
-           "topology_counts"]
+           "topology_counts", "translation"]
 
 
 def topology_counts(shape) -> dict:
@@ -118,20 +118,22 @@ def placed_faces(shape):
     return [(f, places, *_translations(places)) for f, places in groups.values()]
 
 
-def _translations(places) -> tuple[list[tuple[float, float, float]], list]:
-    """``places`` (``TopLoc_Location``) split into translations ``(dx, dy, dz)`` (mm; the identity
-    is ``(0, 0, 0)``) and the others."""
+def translation(location) -> tuple[float, float, float] | None:
+    """The translation ``(dx, dy, dz)`` (mm) a ``TopLoc_Location`` applies, ``(0, 0, 0)`` for the
+    identity, or ``None`` when it does more than translate."""
     from OCP.gp import gp_TrsfForm
 
-    shifts, others = [], []
-    for p in places:
-        t = p.Transformation()
-        if p.IsIdentity() or t.Form() == gp_TrsfForm.gp_Translation:
-            v = t.TranslationPart()
-            shifts.append((v.X(), v.Y(), v.Z()))
-        else:
-            others.append(p)
-    return shifts, others
+    t = location.Transformation()
+    if location.IsIdentity() or t.Form() == gp_TrsfForm.gp_Translation:
+        v = t.TranslationPart()
+        return (v.X(), v.Y(), v.Z())
+    return None
+
+
+def _translations(places) -> tuple[list[tuple[float, float, float]], list]:
+    """``places`` split into their translations (:func:`translation`) and the other places."""
+    moves = [translation(p) for p in places]
+    return [m for m in moves if m is not None], [p for p, m in zip(places, moves) if m is None]
 
 
 def _rigid(location) -> bool:
