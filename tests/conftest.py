@@ -17,10 +17,16 @@ def stiffness_cache(tmp_path_factory):
     """The caches of every run in the tests (``$CATR_FAB_CACHE``: its ``stiffness`` and ``step``
     folders; subprocesses inherit it): a session folder, never the user's ``~/.cache``; the
     first build of the paper design fills it.  Tests that must make their STEP files anew say
-    ``cache=False``."""
+    ``cache=False``.  Under pytest-xdist the workers share one folder (entries are written
+    atomically, so a worker reads a whole entry or none), and a finite-element solve done by
+    one worker is not done again by the other."""
     import os
 
-    folder = tmp_path_factory.mktemp("stiffness-cache")
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        folder = tmp_path_factory.getbasetemp().parent / "stiffness-cache-shared"
+        folder.mkdir(exist_ok=True)
+    else:
+        folder = tmp_path_factory.mktemp("stiffness-cache")
     old = os.environ.get("CATR_FAB_CACHE")
     os.environ["CATR_FAB_CACHE"] = str(folder)
     yield folder
