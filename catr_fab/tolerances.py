@@ -23,6 +23,7 @@ __all__ = [
     "MESH_ANGULAR_STEP",
     "MESH_SNAP",
     "MESH_CHECK_REL",
+    "FACET_CORNER_TURN",
     "SHIP_CHORD",
     "OPTIMISE_MARGIN",
     "PAPER_BETA_MARGIN",
@@ -107,8 +108,14 @@ MESH_ANGULAR_STEP = 0.017453292519943295
 #: (7.6 nm) so a binary STL keeps every vertex, and moves the outline by less than the chord.
 MESH_SNAP = 2e-5
 
-#: Relative tolerance of the mesh-vs-analytic inspection (issue 4 "Done when").
+#: Relative tolerance of the mesh-vs-analytic inspection (docs/model.md §4.5).
 MESH_CHECK_REL = 2e-4
+
+#: A point of a mesh slice is a facet corner when the ring turns there by more than this (rad).
+#: A true corner turns by its facet's angular step (≥ 1e-3 rad unless a mesh has over 6,000
+#: segments per turn); a point where a diagonal edge crosses the plane lies on the chord and
+#: turns by rounding only (≈ 1e-12 rad at our coordinates).  1e-7 sits far from both.
+FACET_CORNER_TURN = 1e-7
 
 #: The slit optimiser keeps every physical inequality this far inside its limit (mm for
 #: features, relative for the stroke and strain caps): 1 pm, far below any tolerance that

@@ -1,4 +1,4 @@
-"""Mesh inspection (issue 4): polygon moments, the paper design vs docs/model.md §2, files, foreign meshes."""
+"""Mesh inspection (docs/model.md §4.5, §8.4): polygon moments, the paper design vs docs/model.md §2, files, foreign meshes."""
 
 from __future__ import annotations
 
@@ -84,20 +84,24 @@ def paper_meshes(paper_robot):
     return robot_meshes(paper_robot)   # default resolution, ≈ 1 s for the four tubes
 
 
-def test_paper_design_at_default_resolution_meets_2e4(paper_robot, paper_meshes):
-    """Issue 4 "Done when": every tube watertight, genus 1 + N, all quantities within 2e-4.
+def test_paper_design_at_default_resolution_meets_2e4_against_the_smooth_integrals(paper_robot, paper_meshes):
+    """The convergence check (docs/model.md §4.5): at the default 1° step every tube is watertight,
+    of genus 1 + N, and within 2e-4 of the smooth integrals of §2.
 
     One slit per tube here (the middle one) to keep the test fast; the cells are identical, and
     ``test_every_slit_of_one_tube_has_the_spine_section`` measures every slit.
     """
     for seg, which, tube in paper_robot.tubes():
         m = paper_meshes[f"{seg.name}-{which}"]
-        res = inspect_mesh(m.vertices, m.faces, tube_reference(seg, which), slits=[tube.slits.N // 2])
+        res = inspect_mesh(m.vertices, m.faces, tube_reference(seg, which), slits=[tube.slits.N // 2],
+                           against="smooth")
         assert res["watertight"], m.name
         assert res["genus"] == 1 + tube.slits.N
         rel = res["relative_error"]
-        values = [rel["volume"], rel["sections"]["annulus"]["I"], *rel["sections"]["spine"].values()]
+        values = [rel["volume"], rel["sections"]["annulus"]["I"],
+                  *(v for k, v in rel["sections"]["spine"].items() if k != "angle")]
         assert all(abs(e) <= tolerances.MESH_CHECK_REL for e in values), (m.name, rel)
+        assert rel["sections"]["spine"]["angle"] < 1e-12
         # ... and the check is real: the mesh was measured, not the formula copied (inscribed
         # facets make every measured value smaller than the analytic one).
         assert all(-tolerances.MESH_CHECK_REL < e < -1e-6 for e in values), (m.name, rel)

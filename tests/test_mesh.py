@@ -129,7 +129,7 @@ def test_second_order_convergence_in_the_angular_step():
 
         ref = TubeReference("t", R_O, R_I, beta, 3, m.length, _dovetail(beta).area,
                             tuple(m.slit_band(k) for k in range(3)), 0.5)
-        res = inspect_mesh(m.vertices, m.faces, ref, slits=[1])
+        res = inspect_mesh(m.vertices, m.faces, ref, slits=[1], against="smooth")
         rel = res["relative_error"]
         errs.append([rel["sections"]["spine"][k] for k in ("area", "neutral_offset", "I_lateral", "I_bend")]
                     + [rel["sections"]["annulus"]["I"]])
@@ -148,12 +148,15 @@ def test_paper_tubes_at_a_coarse_resolution(paper_robot):
     for seg, which, tube in paper_robot.tubes():
         m = meshes[f"{seg.name}-{which}"]
         assert m.genus == 1 + tube.slits.N
-        res = inspect_mesh(m.vertices, m.faces, tube_reference(seg, which), slits=[0])
+        res = inspect_mesh(m.vertices, m.faces, tube_reference(seg, which), slits=[0], against="smooth")
         assert res["watertight"] and res["genus"] == 1 + tube.slits.N
         # at chord c the worst (I) error is ≈ Δφ²/3 = 8c/(3R): allow 1.5×
         dphi = 2 * math.pi / m.segments_per_turn
         for q, e in res["relative_error"]["sections"]["spine"].items():
             assert abs(e) < 0.5 * dphi**2, (m.name, q, e)
+        # against the design faceted as the mesh is, only rounding is left
+        fac = inspect_mesh(m.vertices, m.faces, tube_reference(seg, which), slits=[0])
+        assert fac["passed"] and max(abs(e) for e in fac["relative_error"]["sections"]["spine"].values()) < 1e-12
 
 
 def test_inner_tube_spine_is_at_pi(paper_robot):

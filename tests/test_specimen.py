@@ -23,8 +23,8 @@ def test_specimen_keeps_the_tube_cells(paper_robot):
 def test_specimen_inspection_matches_the_whole_tube(paper_robot):
     seg = paper_robot.segments[1]
     chord = 4e-5   # coarser than the default, to keep the whole tube fast; both use the same
-    whole = inspect_tube(seg, "inner", chord, slits="middle")
-    part = inspect_tube(specimen(seg, "inner"), "inner", chord, slits="middle")
+    whole = inspect_tube(seg, "inner", chord, slits="middle", against="smooth")
+    part = inspect_tube(specimen(seg, "inner"), "inner", chord, slits="middle", against="smooth")
     assert whole["genus"] == 1 + seg.inner.slits.N and part["genus"] == 1 + SPECIMEN_SLITS
     # the same section polygon: equal to round-off
     for q in ("area", "neutral_offset", "I_lateral", "I_bend"):

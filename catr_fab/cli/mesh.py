@@ -46,7 +46,7 @@ def cmd_inspect(args) -> int:
         reference = tube_reference(segment, which)
     slits = "all" if args.all_slits else "ends"
     try:
-        result = inspect_mesh(V, F, reference, slits=slits, manifold3d=True)
+        result = inspect_mesh(V, F, reference, slits=slits, manifold3d=True, against=args.against)
     except GeometryError as exc:  # the user's mesh cannot be measured as that tube: bad input
         raise InputError(f"mesh file {str(args.mesh)!r}: {exc}") from None
     result = {"mesh": str(args.mesh), **result}
@@ -60,7 +60,13 @@ def cmd_inspect(args) -> int:
             parts = [f"volume {rel['volume']:+.2e}", f"annulus I {rel['sections']['annulus']['I']:+.2e}"]
             parts += [f"spine {k} {v:+.2e}" for k, v in rel["sections"]["spine"].items()]
             verdict = "PASS" if result["passed"] else "FAIL"
-            sys.stdout.write(f"vs analytic ({reference.name}, tolerance {result['tolerance']:g}): {verdict}\n  "
+            ref = result["reference"]
+            if ref["kind"] == "faceted":
+                against = (f"the design faceted as the mesh is: {ref['segments_per_turn']} and "
+                           f"{ref['inner_segments_per_turn']} segments per turn, chord {ref['chord'] * 1e3:.3g} µm")
+            else:
+                against = "the smooth integrals"
+            sys.stdout.write(f"vs {against} ({reference.name}, tolerance {result['tolerance']:g}): {verdict}\n  "
                              + "\n  ".join(parts) + "\n")
     if args.strict and result["passed"] is False:
         return 1
@@ -76,7 +82,7 @@ def register(sub) -> None:
                     help="comma-separated: stl,3mf,glb (default all three)")
     sp.add_argument("--chord", type=float, default=None, metavar="MM",
                     help="maximum chord error of the facets on the outer surface, mm (default 0.001 = 1 µm, "
-                         "fabrication grade; `catr-fab inspect` needs ≈ 1e-5 or finer to meet its 2e-4 bar)")
+                         "fabrication grade; `catr-fab inspect` compares it with the design faceted the same way)")
     sp.add_argument("--json", action="store_true", help="print a JSON summary")
     sp.set_defaults(func=cmd_mesh)
 
@@ -88,6 +94,9 @@ def register(sub) -> None:
                     help="which tube the mesh is, e.g. proximal-outer (default with --design: the file name)")
     sp.add_argument("--all-slits", action="store_true",
                     help="measure every slit's through-slit section (default: first, middle, last)")
+    sp.add_argument("--against", choices=("faceted", "smooth"), default="faceted",
+                    help="compare with the design faceted at the mesh's own corner angles (default) or with the "
+                         "smooth integrals, a convergence check (docs/model.md §4.5)")
     sp.add_argument("--strict", action="store_true", help="exit 1 when the comparison fails")
     sp.add_argument("--json", action="store_true", help="JSON with the docs/model.md §8 inspect keys")
     sp.set_defaults(func=cmd_inspect)

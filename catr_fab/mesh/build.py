@@ -458,9 +458,20 @@ def build_tube_mesh(R_o: float, R_i: float, length: float, pattern_start: float,
     faces.append(np.column_stack([ot, otn, itn]))
     F = np.concatenate(faces).astype(np.int64)
 
-    # --- 3D vertices: outer then inner, same angles (radial cuts).
-    phi = uz[:, 0] / R_o + spine_angle
-    cph, sph = np.cos(phi), np.sin(phi)
+    # --- 3D vertices: outer then inner, same directions (radial cuts).  A vertex on a column
+    # line lies on the circle; one between two column lines (a slit-outline vertex) lies on the
+    # chord between them, at the same fraction of the way: the mesh is exactly the plate drawn
+    # on the faceted cylinders, every column a plane, and mesh.facets has its section
+    # integrals and volume in closed form (docs/model.md §4.5).  (On the circle instead, each
+    # such vertex bulged its facet by up to a chord and the volume differed from any closed
+    # form by up to 1.3e-4.)
+    u = uz[:, 0]
+    j = np.clip(np.searchsorted(cols, u, side="right") - 1, 0, M - 1)
+    ua, ub = cols[j], cols[j + 1]
+    t = (u - ua) / (ub - ua)
+    pa, pb = ua / R_o + spine_angle, ub / R_o + spine_angle
+    cph = (1.0 - t) * np.cos(pa) + t * np.cos(pb)
+    sph = (1.0 - t) * np.sin(pa) + t * np.sin(pb)
     V = np.empty((2 * n_surf, 3))
     V[:n_surf, 0] = R_o * cph
     V[:n_surf, 1] = R_o * sph

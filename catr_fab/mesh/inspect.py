@@ -66,6 +66,7 @@ import numpy as np
 
 from catr_fab import tolerances
 from catr_fab.errors import GeometryError
+from catr_fab.mesh.facets import Facets, faceted_annulus, faceted_spine, faceted_volume, facets_of_ring, wrap_angle
 from catr_fab.mesh.topology import mesh_volume, topology
 from catr_fab.physics.sections import annulus_area, annulus_moment, polygon_moments, spine_section
 
@@ -97,21 +98,39 @@ class TubeReference:
     region_area: float
     bands: tuple[tuple[float, float], ...]
     rigid_z: float
+    centre: float = 0.0
+    tube: object = None
+    segment_length: float = 0.0
 
     def analytic(self) -> dict:
-        """The docs/model.md §8 ``analytic`` block: volume, spine (docs/model.md §2) and annulus integrals."""
+        """The docs/model.md §8 ``analytic`` block of the smooth tube: volume, spine (docs/model.md §2)
+        and annulus integrals."""
         s = spine_section(self.R_o, self.R_i, self.beta)
         a = self.R_o**2 - self.R_i**2
         volume = float(annulus_area(self.R_o, self.R_i)) * self.length - self.N * self.region_area / self.R_o * a / 2.0
+        return self._block(volume, {"area": s.area, "neutral_offset": s.neutral_offset, "I_lateral": s.I_lateral,
+                                    "I_bend": s.I_bend}, float(annulus_moment(self.R_o, self.R_i)))
+
+    def faceted(self, facets: Facets) -> dict:
+        """The same block for the design faceted at the mesh's own corner angles
+        (:mod:`catr_fab.mesh.facets`; docs/model.md §4.5)."""
+        if self.tube is None:
+            raise GeometryError(f"{self.name}: a faceted reference needs the design tube (give against='smooth')")
+        from catr_fab.fabrication import pattern
+
+        spine = _frame_moments([faceted_spine(self.R_o, self.R_i, self.beta, facets, self.centre)])
+        ann = polygon_moments(faceted_annulus(self.R_o, self.R_i, facets, self.centre))
+        region = pattern.slit_region(self.tube, self.segment_length, 0, chord=facets.chord)
+        volume = faceted_volume(self.R_o, self.R_i, self.length, self.N, region, facets)
+        return self._block(volume, {k: spine[k] for k in ("area", "neutral_offset", "I_lateral", "I_bend")},
+                           (ann.I_xx + ann.I_yy) / 2.0)
+
+    def _block(self, volume: float, spine: dict, annulus_I: float) -> dict:
         return {
             "watertight": True,
             "genus": 1 + self.N,
             "volume": volume,
-            "sections": {
-                "spine": {"area": s.area, "neutral_offset": s.neutral_offset, "I_lateral": s.I_lateral,
-                          "I_bend": s.I_bend},
-                "annulus": {"I": float(annulus_moment(self.R_o, self.R_i))},
-            },
+            "sections": {"spine": {**spine, "angle": float(wrap_angle(self.centre))}, "annulus": {"I": annulus_I}},
         }
 
 
@@ -144,7 +163,8 @@ def tube_reference(segment, which: str, *, beta: float | None = None) -> TubeRef
         rigid = zb + v0 / 2.0
     return TubeReference(name=f"{segment.name}-{which}", R_o=tube.R_o, R_i=tube.R_i,
                          beta=float(s.beta if beta is None else beta), N=s.N, length=total,
-                         region_area=pattern.region_area(tube), bands=bands, rigid_z=rigid)
+                         region_area=pattern.region_area(tube), bands=bands, rigid_z=rigid,
+                         centre=0.0 if which == "outer" else math.pi, tube=tube, segment_length=L)
 
 
 @dataclass(frozen=True)
@@ -308,7 +328,7 @@ def _frame_moments(rings) -> dict:
     e = (cx / d, cy / d) if d > 0 else (1.0, 0.0)
     t = (-e[1], e[0])
     return {"area": pm.area, "neutral_offset": d, "I_lateral": pm.central_along(t), "I_bend": pm.central_along(e),
-            "centroid": [cx, cy]}
+            "angle": math.atan2(cy, cx), "centroid": [cx, cy]}
 
 
 def through_slit_section(vertices: np.ndarray, faces: np.ndarray, band: tuple[float, float], *,
@@ -346,15 +366,27 @@ def through_slit_section(vertices: np.ndarray, faces: np.ndarray, band: tuple[fl
     rings = section_rings(X.V, Fb, z_ref, face_z=Fzb)
     shadows = _clipped_projections(X.V, Fb, z0, z1)
     s = _clipper_scale(rings)
-    section = manifold3d.CrossSection([np.ascontiguousarray(r * s) for r in rings], manifold3d.FillRule.Positive)
+    section = manifold3d.CrossSection([np.ascontiguousarray(r * s) for r in rings])
     if shadows:
-        shadow = manifold3d.CrossSection([np.ascontiguousarray(p * s) for p in shadows], manifold3d.FillRule.Positive)
+        shadow = manifold3d.CrossSection([np.ascontiguousarray(p * s) for p in shadows])
         section = section - shadow
     if section.is_empty():
         raise GeometryError(f"nothing connects the two sides of the slit in z = {z0:.6g}..{z1:.6g} mm: "
                             "the tube is cut through")
     polys = [np.asarray(p, dtype=float) / s for p in section.to_polygons()]
     return _frame_moments(polys), {"z_ref": z_ref, "faces_projected": int(len(shadows))}
+
+
+def _slice(X: _Indexed, z: float) -> tuple[float, list]:
+    """The height used and the rings of the slice at ``z`` (moved off a vertex height)."""
+    span = float(X.V[:, 2].max() - X.V[:, 2].min()) if len(X.V) else 1.0
+    sel = np.nonzero((X.zmax >= z) & (X.zmin <= z))[0]
+    zg = _generic_height(X.Fz[sel], float(z), span)
+    sel = np.nonzero((X.zmax > zg) & (X.zmin < zg))[0]
+    rings = section_rings(X.V, X.F[sel], zg, face_z=X.Fz[sel])
+    if not rings:
+        raise GeometryError(f"the mesh has no material at z = {z:.6g} mm")
+    return zg, rings
 
 
 def slice_moments(vertices: np.ndarray, faces: np.ndarray, z: float, *, _index: _Indexed | None = None) -> dict:
@@ -364,13 +396,7 @@ def slice_moments(vertices: np.ndarray, faces: np.ndarray, z: float, *, _index: 
     continuous in ``z`` away from horizontal faces); the height used is returned as ``z``.
     """
     X = _index if _index is not None else _Indexed.of(vertices, faces)
-    span = float(X.V[:, 2].max() - X.V[:, 2].min()) if len(X.V) else 1.0
-    sel = np.nonzero((X.zmax >= z) & (X.zmin <= z))[0]
-    zg = _generic_height(X.Fz[sel], float(z), span)
-    sel = np.nonzero((X.zmax > zg) & (X.zmin < zg))[0]
-    rings = section_rings(X.V, X.F[sel], zg, face_z=X.Fz[sel])
-    if not rings:
-        raise GeometryError(f"the mesh has no material at z = {z:.6g} mm")
+    zg, rings = _slice(X, z)
     pm = polygon_moments(rings)
     return {"z": zg, "area": pm.area, "I": (pm.I_xx + pm.I_yy) / 2.0, "I_x": pm.I_yy, "I_y": pm.I_xx}
 
@@ -385,7 +411,8 @@ def _manifold3d_opinion(V: np.ndarray, F: np.ndarray) -> dict:
     man = manifold3d.Manifold(mesh)
     st = man.status()
     ok = st == manifold3d.Error.NoError
-    return {"status": str(st).split(".")[-1], "ok": bool(ok), "genus": int(man.genus()) if ok else None,
+    # .name, not str(): manifold3d 4 prints the enum as prose ("No error").
+    return {"status": st.name, "ok": bool(ok), "genus": int(man.genus()) if ok else None,
             "volume": float(man.volume()) if ok else None}
 
 
@@ -395,7 +422,7 @@ def _rel(measured, analytic):
 
 def inspect_mesh(vertices: np.ndarray, faces: np.ndarray, reference: TubeReference | None = None, *,
                  slits="ends", rtol: float = tolerances.MESH_CHECK_REL, manifold3d: bool = False,
-                 topology_result: dict | None = None) -> dict:
+                 topology_result: dict | None = None, against: str = "faceted") -> dict:
     """Inspect a closed tube mesh; compare with ``reference`` when given (docs/model.md §8 ``inspect``).
 
     Parameters
@@ -405,16 +432,25 @@ def inspect_mesh(vertices: np.ndarray, faces: np.ndarray, reference: TubeReferen
     slits : ``"ends"`` (first, middle, last slit), ``"middle"``, ``"all"`` or a sequence of slit indices whose
         through-slit sections are measured; the reported spine values are those of the slit
         with the largest relative error.
-    rtol : relative tolerance of the comparison (default 2e-4, issue 4).
+    rtol : relative tolerance of the comparison (default 2e-4).
     manifold3d : also require manifold3d to accept the mesh and record its genus and volume.
+    against : ``"faceted"`` (default) compares with the design faceted at the mesh's own corner
+        angles (:mod:`catr_fab.mesh.facets`), ``"smooth"`` with the smooth integrals of
+        docs/model.md §2 (a convergence check: the error is then the faceting's, ≈ Δφ²/6).
     topology_result : :func:`topology` of these very arrays when already computed (the mesh
         builder validates with it), to avoid doing it twice.
 
     Returns
     -------
     dict with ``watertight``, ``genus``, ``volume``, ``sections`` (``spine``, ``annulus``),
-    ``analytic``, ``relative_error`` (the same keys), ``passed``, ``tolerance`` and details.
+    ``analytic``, ``relative_error`` (the same keys), ``passed``, ``failures`` (one sentence per
+    quantity outside its rule), ``tolerance``, ``reference``
+    (which reference, and the facets measured: segments per turn, angular steps, chord) and
+    details.  The spine's ``angle`` is its centroid's polar angle (rad); its relative error is
+    the angular difference over π (a spine on the wrong side gives 1).
     """
+    if against not in ("faceted", "smooth"):
+        raise ValueError(f"against = {against!r}: must be 'faceted' or 'smooth'")
     V = np.asarray(vertices, dtype=float)
     F = np.asarray(faces, dtype=np.int64)
     topo = topology(V, F) if topology_result is None else topology_result
@@ -437,20 +473,32 @@ def inspect_mesh(vertices: np.ndarray, faces: np.ndarray, reference: TubeReferen
         "relative_error": None,
         "passed": None,
         "tolerance": rtol,
+        "reference": None,
         "details": details,
     }
     if not watertight:
+        if reference is not None:
+            out["passed"] = False
+            out["failures"] = [_not_watertight(details)]
         return out
     X = _Indexed.of(V, F)
     zmin, zmax = float(V[:, 2].min()), float(V[:, 2].max())
     rigid_z = reference.rigid_z if reference is not None else (zmin + zmax) / 2.0
-    ann = slice_moments(V, F, rigid_z, _index=X)
+    z_ann, rings = _slice(X, rigid_z)
+    pm = polygon_moments(rings)
+    ann = {"z": z_ann, "area": pm.area, "I": (pm.I_xx + pm.I_yy) / 2.0, "I_x": pm.I_yy, "I_y": pm.I_xx}
     out["sections"]["annulus"] = {"I": ann["I"]}
     details["annulus_slice"] = {"z": ann["z"], "area": ann["area"], "I_x": ann["I_x"], "I_y": ann["I_y"]}
     if reference is None:
         return out
 
-    analytic = reference.analytic()
+    if against == "faceted":
+        facets = facets_of_ring(rings, reference.R_o, reference.R_i, reference.centre)
+        analytic = reference.faceted(facets)
+        out["reference"] = {"kind": "faceted", "slice_z": z_ann, **facets.summary()}
+    else:
+        analytic = reference.analytic()
+        out["reference"] = {"kind": "smooth"}
     N = reference.N
     if slits == "ends":
         ks = sorted({0, N // 2, N - 1}) if N > 0 else []
@@ -468,7 +516,8 @@ def inspect_mesh(vertices: np.ndarray, faces: np.ndarray, reference: TubeReferen
     per_slit = []
     for k in ks:
         mom, info = through_slit_section(V, F, reference.bands[k], _index=X)
-        err = {key: _rel(mom[key], spine_an[key]) for key in spine_an}
+        err = {key: _rel(mom[key], spine_an[key]) for key in spine_an if key != "angle"}
+        err["angle"] = float(abs(wrap_angle(mom["angle"] - spine_an["angle"]))) / math.pi
         per_slit.append({"slit": k, "band": list(reference.bands[k]), **info, **mom})
         score = max(abs(e) for e in err.values())
         if worst is None or score > worst[0]:
@@ -486,35 +535,59 @@ def inspect_mesh(vertices: np.ndarray, faces: np.ndarray, reference: TubeReferen
     rel["sections"]["annulus"] = {"I": _rel(ann["I"], analytic["sections"]["annulus"]["I"])}
     out["analytic"] = analytic
     out["relative_error"] = rel
-    errors = [rel["volume"], rel["sections"]["annulus"]["I"]]
-    if rel["sections"]["spine"]:
-        errors += list(rel["sections"]["spine"].values())
-    out["passed"] = bool(watertight and topo["genus"] == analytic["genus"]
-                         and all(abs(e) <= rtol for e in errors))
+    out["failures"] = _failures(out, rtol)
+    out["passed"] = not out["failures"]
     out["design_tube"] = reference.name
     return out
 
 
-def inspect_tube(segment, which: str, chord: float | None = None, *, slits="ends") -> dict:
+def _not_watertight(details: dict) -> str:
+    why = [k for k in ("closed", "oriented", "finite") if not details[k]]
+    if not why and "manifold3d" in details:
+        why = [f"manifold3d says {details['manifold3d']['status']}"]
+    return "not watertight (" + ", ".join(why) + ")"
+
+
+def _failures(out: dict, rtol: float) -> list[str]:
+    """Why a compared mesh fails, one sentence per quantity outside its rule (empty: it passes)."""
+    an, rel = out["analytic"], out["relative_error"]
+    found = []
+    if out["genus"] != an["genus"]:
+        found.append(f"genus {out['genus']}, expected {an['genus']} (1 + N through-slits)")
+    rows = [("volume", out["volume"], an["volume"], rel["volume"]),
+            ("annulus I", out["sections"]["annulus"]["I"], an["sections"]["annulus"]["I"],
+             rel["sections"]["annulus"]["I"])]
+    if rel["sections"]["spine"]:
+        rows += [(f"spine {k}", out["sections"]["spine"][k], an["sections"]["spine"][k], e)
+                 for k, e in rel["sections"]["spine"].items()]
+    for name, got, want, e in rows:
+        if not abs(e) <= rtol:
+            found.append(f"{name} {got:.6g}, reference {want:.6g}: relative error {e:+.2e} beyond {rtol:g}")
+    return found
+
+
+def inspect_tube(segment, which: str, chord: float | None = None, *, slits="ends", against: str = "faceted") -> dict:
     """Mesh a design tube (:func:`catr_fab.mesh.build.tube_mesh`) and inspect it against its design.
 
-    ``chord`` as :func:`catr_fab.mesh.build.tube_mesh` takes it (``None``: the default resolution).
+    ``chord`` as :func:`catr_fab.mesh.build.tube_mesh` takes it (``None``: the default resolution);
+    ``against`` as :func:`inspect_mesh` takes it.
     The builder's own topology check (the same :func:`topology`, on the same read-only arrays)
     is reused.  Deterministic, so memoised for the last few tubes (a fresh copy is returned).
     """
     import copy
 
     key_slits = slits if isinstance(slits, str) else tuple(int(k) for k in slits)
-    return copy.deepcopy(_inspect_tube_cached(segment, which, None if chord is None else float(chord), key_slits))
+    return copy.deepcopy(_inspect_tube_cached(segment, which, None if chord is None else float(chord), key_slits,
+                                              against))
 
 
 @functools.lru_cache(maxsize=8)
-def _inspect_tube_cached(segment, which: str, chord: float | None, slits) -> dict:
+def _inspect_tube_cached(segment, which: str, chord: float | None, slits, against: str) -> dict:
     from catr_fab.mesh.build import tube_mesh
 
     m = tube_mesh(segment, which, chord=chord, cache=False)   # the result is memoised, not the mesh
     res = inspect_mesh(m.vertices, m.faces, tube_reference(segment, which), slits=slits,
-                       topology_result=m.info.get("topology"))
+                       topology_result=m.info.get("topology"), against=against)
     res["mesh"] = {"triangles": m.n_triangles, "vertices": int(len(m.vertices)),
                    "segments_per_turn": m.segments_per_turn, "chord": m.chord,
                    "angular_step": m.info["angular_step_max"]}

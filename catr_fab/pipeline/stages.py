@@ -418,45 +418,54 @@ def specimen(segment, which: str):
 
 
 def stage_inspect(ctx: BuildContext) -> list[Path]:
-    """Every tube mesh against the analytic integrals (issue 4; docs/model.md §8), for
+    """Every shipped tube mesh against the design faceted as it is (docs/model.md §4.5), and a
+    specimen of each tube at a 1° angular step against the smooth integrals (§2), for
     ``inspection.json`` (written by :func:`stage_inspection`).
 
-    The in-memory meshes are inspected — the exact arrays the 3MF holds (STL/GLB round them to
-    float32, which moves the volume by < 1e-6 relative; tests/test_inspect.py) — with the
-    builder's topology reused and the through-slit section of the middle slit (every cell of a
-    tube mesh is the same cell translated by whole pitches; ``catr-fab inspect --all-slits``
-    and tests/test_inspect.py measure every slit).  Two threads, one tube each.  Timings stay
-    out of the file so that the same design gives the same bytes.
+    ``tubes``: the arrays the mesh files were written from (the 3MF holds them exactly; STL and
+    GLB round them to float32, which moves every error by < 1e-6, tests/test_inspect_facets.py),
+    with the builder's topology reused and the first, middle and last slits' through-slit
+    sections; a right mesh matches to rounding.  ``convergence``: the same check against §2 on
+    an in-memory specimen (the tube with at most :data:`SPECIMEN_SLITS` of its identical slit
+    cells, so it costs the same for 60 slits or 600) at the 1° step, where faceting is below the
+    2e-4 bar.  Two threads, one tube each.  Timings stay out of the file so that the same design
+    gives the same bytes.
     """
     from concurrent.futures import ThreadPoolExecutor
 
     from catr_fab.mesh.build import DEFAULT_ANGULAR_STEP
-    from catr_fab.mesh.inspect import inspect_tube
+    from catr_fab.mesh.inspect import inspect_mesh, inspect_tube, tube_reference
 
-    summary = ctx.results["mesh"]["summary"]
+    meshes = ctx.results["mesh"]["meshes"]
     names = [(f"{seg.name}-{which}", seg, which) for seg, which, _tube in ctx.robot.tubes()]
-    # Measured on an in-memory mesh at the inspection resolution (1° per column), whatever the
-    # shipped files' chord: their fabrication-grade facets (1 µm) miss 2e-4 by design.  The mesh
-    # is of a specimen: the same tube with at most SPECIMEN_SLITS of its identical slit cells
-    # (every cell is the same cell translated by whole pitches), so the check costs the same for
-    # 60 slits or 600; the shipped mesh's own topology (genus 1 + N) is checked in full below.
+
+    def shipped(t):
+        name, seg, which = t
+        m = meshes[name]
+        res = inspect_mesh(m.vertices, m.faces, tube_reference(seg, which), slits="ends",
+                           topology_result=m.info.get("topology"))
+        res["mesh"] = {"triangles": m.n_triangles, "vertices": int(len(m.vertices)),
+                       "segments_per_turn": m.segments_per_turn, "chord": m.chord,
+                       "angular_step": m.info["angular_step_max"]}
+        return res
+
     with ThreadPoolExecutor(int(ctx.options.get("mesh_workers", 2))) as pool:
-        found = list(pool.map(lambda t: inspect_tube(specimen(t[1], t[2]), t[2], None, slits="middle"), names))
-    tubes = {name: r for (name, _, _), r in zip(names, found)}
-    shipped = {t["name"]: {k: t[k] for k in ("chord", "triangles", "segments_per_turn", "genus")}
-               for t in summary["tubes"]}
-    full_n = {name: seg.tube(which).slits.N for name, seg, which in names}
-    for name, t in shipped.items():
-        t["genus_expected"] = 1 + full_n[name]   # a tube with N through-slits
-        t["topology_ok"] = t["genus"] == t["genus_expected"]
-    data = {"design": ctx.robot.name, "angular_step": DEFAULT_ANGULAR_STEP,
-            "measured_on": (f"an in-memory mesh at a 1° angular step of each tube's specimen: the same tube with "
-                            f"at most {SPECIMEN_SLITS} of its identical slit cells, base and tip lands included (the "
-                            "shipped files' 1 µm chord facets are checked for topology in full)"),
-            "specimen_slits": {name: min(seg.tube(which).slits.N, SPECIMEN_SLITS) for name, seg, which in names},
-            "units": "mm", "passed": all(t["passed"] for t in tubes.values()) and all(
-                t["topology_ok"] for t in shipped.values()),
-            "tubes": tubes, "shipped_meshes": shipped}
+        tubes = dict(zip((n for n, _, _ in names), pool.map(shipped, names)))
+        fine = list(pool.map(lambda t: inspect_tube(specimen(t[1], t[2]), t[2], None, slits="middle",
+                                                    against="smooth"), names))
+    convergence = {
+        "against": "smooth", "angular_step": DEFAULT_ANGULAR_STEP,
+        "measured_on": (f"an in-memory mesh at a 1° angular step of each tube's specimen: the same tube with at most "
+                        f"{SPECIMEN_SLITS} of its identical slit cells, base and tip lands included"),
+        "specimen_slits": {name: min(seg.tube(which).slits.N, SPECIMEN_SLITS) for name, seg, which in names},
+        "passed": all(r["passed"] for r in fine),
+        "tubes": {name: r for (name, _, _), r in zip(names, fine)},
+    }
+    data = {"design": ctx.robot.name, "units": "mm",
+            "measured_on": ("the shipped meshes (the arrays their files were written from), against the design "
+                            "faceted at each mesh's own corner angles"),
+            "passed": all(t["passed"] for t in tubes.values()) and convergence["passed"],
+            "tubes": tubes, "convergence": convergence}
     ctx.results["inspect"] = data
     return []
 

@@ -189,18 +189,20 @@ def _mesh_views(pictures) -> str | None:
 def _mesh_context(insp, views_svg: str | None) -> dict | None:
     if not insp:
         return None
-    rows = []
-    for name, r in insp["tubes"].items():
-        rows.append({"name": name, "watertight": r["watertight"], "genus": r["genus"],
-                     "expected_genus": r["analytic"].get("genus"), "triangles": r.get("mesh", {}).get("triangles"),
-                     "segments_per_turn": r.get("mesh", {}).get("segments_per_turn"),
-                     "rel": r["relative_error"], "passed": r.get("passed")})
-    shipped = [{"name": n, **s} for n, s in (insp.get("shipped_meshes") or {}).items()]
-    return {"rows": rows, "angular_step": insp.get("angular_step"), "shipped": shipped, "step": insp.get("step"),
-            "ship_chord": max((s["chord"] for s in shipped), default=0.0),
-            "passed": insp.get("passed"),
-            "views_svg": views_svg,
-            "convergence": insp.get("convergence")}
+
+    def rows(tubes):
+        return [{"name": name, "watertight": r["watertight"], "genus": r["genus"],
+                 "expected_genus": r["analytic"].get("genus"), "triangles": r.get("mesh", {}).get("triangles"),
+                 "segments_per_turn": r.get("mesh", {}).get("segments_per_turn"),
+                 "chord": (r.get("reference") or {}).get("chord"),
+                 "rel": r["relative_error"], "passed": r.get("passed")} for name, r in tubes.items()]
+
+    conv = insp.get("convergence")
+    return {"rows": rows(insp["tubes"]), "step": insp.get("step"),
+            "ship_chord": max((r["mesh"]["chord"] for r in insp["tubes"].values()), default=0.0),
+            "passed": insp.get("passed"), "views_svg": views_svg,
+            "convergence": None if not conv else {"angular_step": conv["angular_step"], "rows": rows(conv["tubes"]),
+                                                  "specimen_slits": conv["specimen_slits"]}}
 
 
 def _bending_figures(robot: Robot, analysis) -> dict:
