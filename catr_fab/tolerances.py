@@ -76,9 +76,10 @@ KERF_MATCH = 0.002
 #: visible under an assembly loupe and stays inside the spine of the paper's tubes.
 MARK_HALF = 0.2
 
-#: IK success: tip position within 0.1 µm (mm) of the target — ten times tighter than the
-#: acceptance bar of issue 6 (1 µm), far below any tube or tracker accuracy; the LM iterates to
-#: a thousandth of it because Newton steps converge quadratically (one extra step).
+#: IK success: tip position within 0.1 µm (mm) of the target — ten times tighter than the 1 µm
+#: acceptance bar (benchmarks/README.md "Inverse kinematics"), far below any tube or tracker
+#: accuracy; the LM iterates to a thousandth of it because Newton steps converge quadratically
+#: (one extra step).
 IK_POSITION = 1e-4
 
 #: IK success: pointing direction within 1e-6 rad (5.7e-5°) of the target — 170× tighter than
@@ -94,7 +95,7 @@ UNIT_VECTOR = 1e-3
 #: below IK_POSITION.
 RETRACT_EPS = 1e-9
 
-#: Default mesh resolution: the angular step of a tube's facets, rad (1°; issue 4).  The chord
+#: Default mesh resolution: the angular step of a tube's facets, rad (1°; docs/model.md §4.5).  The chord
 #: (sagitta) follows per tube, ``R_o (1 - cos(Δφ/2))``: 32 nm on R_o = 0.85 mm, 15 nm on 0.4 mm.
 #: A faceted arc of angular step Δφ loses ≈ Δφ²/6 of area and ≈ Δφ²/3 of its second moments,
 #: whatever its radius, so this gives ≈ 1.0e-4 relative error in the annulus I and ≈ 5e-5 in the
@@ -133,19 +134,21 @@ PAPER_BETA_MARGIN = 1e-3
 OPTIMISE_BETA = 1e-8
 
 #: Chord error (sagitta, mm) when slit arcs must be flattened for a rotary-degree file (arcs do
-#: not survive the anisotropic Y scaling): 0.1 µm is a tenth of issue 3's 1 µm drawing tolerance
-#: and keeps a 74-slit file at ≈ 25k vertices instead of ≈ 300k at the 1 nm default.
+#: not survive the anisotropic Y scaling; docs/files.md "Laser files"): 0.1 µm is a tenth of the
+#: 1 µm drawing tolerance of the laser files (README.md "What to send to a shop, per tube") and
+#: keeps a 74-slit file at ≈ 25k vertices instead of ≈ 300k at the 1 nm default.
 ROTARY_CHORD = 1e-4
 
 #: Chord error (sagitta, mm) of the meshes the build ships (STL, 3MF, GLB): 1 µm, five times
 #: finer than the ±5 µm a fibre laser holds on a slit and ten times finer than a 0.01 mm CAD
-#: tolerance, so a shop or a CAD program sees the part as cut.  The mesh-vs-analytic inspection
-#: does not measure these files: their facets (5.6°–8.1° per column on the paper's tubes) miss
-#: the 2e-4 bar by design; it measures an in-memory mesh at MESH_ANGULAR_STEP instead.
+#: tolerance, so a shop or a CAD program sees the part as cut.  Their facets (4.8°–8.1° per
+#: column on the paper's tubes) are far from the smooth integrals (1e-3 to 5e-3); the inspection
+#: compares them with the design faceted the same way (docs/model.md §4.5), and keeps the smooth
+#: comparison for an in-memory mesh at MESH_ANGULAR_STEP (its convergence check).
 SHIP_CHORD = 1e-3
 
 #: Relative difference allowed between a STEP solid's volume (BRepGProp on the exact B-rep) and
-#: the closed form (issue 14): 1e-9; its curves are fitted to 1e-9 mm and the measured
+#: the closed form (docs/step.md "Checks"): 1e-9; its curves are fitted to 1e-9 mm and the measured
 #: differences on the paper's tubes are 5e-14 to 8e-13, so a failure means wrong geometry.
 STEP_VOLUME_REL = 1e-9
 

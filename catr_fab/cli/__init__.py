@@ -9,7 +9,9 @@ unexpected failure.  Heavy imports happen inside the subcommands so ``--help`` a
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import traceback
 
 from catr_fab.cli.common import version
 
@@ -62,7 +64,8 @@ def main(argv: list[str] | None = None) -> int:
 
     :class:`~catr_fab.errors.InputError` (bad design, argument or input file; its subclasses
     ``DesignError`` and ``PatternError`` included) is exit status 2, anything else 1, each with
-    exactly one line on stderr and never a traceback.
+    exactly one line on stderr and never a traceback (unless ``CATR_FAB_TRACEBACK`` is set, for
+    an unexpected failure: docs/dependencies.md).
     """
     from catr_fab.errors import InputError
 
@@ -84,6 +87,8 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:
         return 0
     except Exception as exc:  # noqa: BLE001 - the one place that turns exceptions into exit codes
+        if os.environ.get("CATR_FAB_TRACEBACK") and not isinstance(exc, InputError):
+            traceback.print_exc(file=sys.stderr)   # asked for (a bug report, scripts/check-latest)
         print(f"catr-fab {args.command}: {_one_line(_describe(exc))}", file=sys.stderr)
         return 2 if isinstance(exc, InputError) else 1
 

@@ -58,7 +58,7 @@ def register(sub) -> None:
     sp.add_argument("-o", "--output", metavar="DIR", help="output folder (default outputs/<name>/)")
     sp.add_argument("--chord", type=float, default=None, metavar="MM",
                     help="shipped meshes: maximum chord error of the facets, mm (default 0.001 = 1 µm, "
-                         "fabrication grade; the inspection measures its own 1° mesh in memory)")
+                         "fabrication grade; the inspection compares them with the design faceted the same way)")
     sp.add_argument("--step", action="store_true",
                     help="also write the exact STEP solids <segment>-<tube>.step and assembly.step (as `catr-fab step` "
                          "does; checked in inspection.json; adds 54 MB on the paper design; an unchanged tube is read from "

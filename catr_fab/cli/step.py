@@ -1,4 +1,4 @@
-"""``catr-fab step``: exact B-rep STEP solids of the cut tubes and their assembly (issue 14)."""
+"""``catr-fab step``: exact B-rep STEP solids of the cut tubes and their assembly (docs/step.md)."""
 
 from __future__ import annotations
 

@@ -316,7 +316,7 @@ def _validate_slits(s: Slits, path: str) -> list[str]:
     elif s.N > limits.N_MAX:
         p.append(_v(f"{path}.N", _shown_int(s.N), "",
                     f"above {limits.N_MAX}, the plausible number of slits on one tube (catr_fab.design.limits)"))
-    # n ∈ {1, 3, 5} is a hard rule (issue 2: "n odd 1..5"), not a waivable Table I bound.
+    # n ∈ {1, 3, 5} is a hard rule (docs/model.md §4.2: "odd, 1–5"), not a waivable Table I bound.
     if isinstance(s.n, bool) or not isinstance(s.n, int) or s.n not in (1, 3, 5):
         p.append(_v(f"{path}.n", _shown_int(s.n) if isinstance(s.n, int) else s.n, "",
                     "must be an odd integer 1, 3 or 5 (Table I)"))
@@ -438,7 +438,7 @@ def _validate_segment(seg: Segment, path: str, rules: Rules) -> list[str]:
 def validate_robot(robot: Robot) -> list[str]:
     """Every violated rule of a robot design, as one-line messages (empty when valid).
 
-    Rules: docs/model.md §8 and issue 2 — positive dimensions, ``id < od``, tubes of a segment nest
+    Rules: docs/model.md §8.1 — positive dimensions, ``id < od``, tubes of a segment nest
     with a radial gap ≥ ``rules.radial_gap``, segments nest (distal outer OD fits inside the
     proximal inner ID with the same gap), ``n`` odd 1..5, ``N`` integer ≥ 1, Table I bounds
     (unless waived), material known; and the plausibility limits of

@@ -1,4 +1,4 @@
-"""Fabrication checks measured on the cut-pattern geometry (issue 3 item 6; docs/model.md §4).
+"""Fabrication checks measured on the cut-pattern geometry (docs/model.md §4, §4.3).
 
 Unlike :func:`catr_fab.validation.design_checks.design_checks`, which follow from the slit parameters, these
 *measure* the shapely polygons that :mod:`catr_fab.fabrication.pattern` builds (arcs flattened with vertices
@@ -376,7 +376,7 @@ def _tube_fabrication_checks_uncached(segment: Segment, which: str, min_feature:
 
 def fabrication_checks(robot: Robot, kerf: float = 0.0, mode: str = "outline",
                        min_feature: float | None = None, chord: float = FAB_CHORD) -> list[Check]:
-    """Fabrication checks of every tube, proximal outer first (issue 3 item 6)."""
+    """Fabrication checks of every tube, proximal outer first (docs/model.md §4.3)."""
     mf = robot.rules.min_feature if min_feature is None else min_feature
     out: list[Check] = []
     for seg, which, _ in robot.tubes():

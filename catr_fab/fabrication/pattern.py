@@ -1,4 +1,4 @@
-"""Unrolled tenon-mortise slit geometry of a patterned tube (docs/model.md §4; issue 3).
+"""Unrolled tenon-mortise slit geometry of a patterned tube (docs/model.md §4).
 
 Pure geometry (numpy + shapely), no file formats.  Two coordinate systems are used:
 
@@ -8,7 +8,7 @@ is the axial position from the start of the patterned section.  The spine occupi
 ``|u| ≤ β R_o / 2`` (mod ``2π R_o``); the cut region is ``β R_o/2 ≤ u ≤ (2π - β/2) R_o``.
 Cuts are radial, so a pattern drawn in ``(φ, v)`` is the same through the wall.
 
-*File coordinates* ``(X, Y)`` in mm (issue 3): ``X`` is the axial position from the tube's base
+*File coordinates* ``(X, Y)`` in mm (docs/model.md §4.1): ``X`` is the axial position from the tube's base
 end (``X = base_length + v``), ``Y = u``.  The unrolled seam ``Y = 0 ≡ π·OD`` lies on the spine
 centreline, so no cut crosses it and the spine is split between ``Y = 0`` and ``Y = π·OD``.
 The inner tube of a segment is drawn in its own file with its own spine at ``Y = 0``; it is

@@ -1,6 +1,6 @@
 """The cut job as plain data: sheets, measurements, checks and the ``cutlist.json`` content.
 
-Pure (issue 3 item 5): :func:`plan_cut` builds every tube's :class:`~catr_fab.fabrication.sheet.CutSheet`
+Pure: :func:`plan_cut` builds every tube's :class:`~catr_fab.fabrication.sheet.CutSheet`
 and fabrication checks; :func:`cutlist` turns a plan into the JSON-ready cut list.  Writing the
 files is :mod:`catr_fab.io.cutlist`'s job.
 """
@@ -70,10 +70,11 @@ def plan_cut(robot: Robot, mode: str = "outline", kerf: float | None = None, rot
 
 
 def cutlist(robot: Robot, plan: CutPlan, files: dict | None = None, jobs: dict | None = None) -> dict:
-    """The ``cutlist.json`` content (issue 3 item 5): one entry per tube, mm and rad.
+    """The ``cutlist.json`` content (keys: docs/files.md): one entry per tube, mm and rad.
 
     ``files`` maps ``"<segment>-<tube>"`` to the written file names; ``jobs`` maps it to the
-    tube-laser time and cost estimate (:func:`catr_fab.fabrication.job.job_summary`, issue 12).
+    tube-laser time and cost estimate (:func:`catr_fab.fabrication.job.job_summary`; docs/job.md
+    "Time and cost").
     """
     entries = []
     for tp in plan.tubes:

@@ -35,7 +35,7 @@ class SheetPath:
 
 @dataclass(frozen=True)
 class CutSheet:
-    """Everything one laser file of one tube shows, file coordinates (issue 3).
+    """Everything one laser file of one tube shows, file coordinates (docs/model.md §4.1).
 
     layers : mapping layer name (``CUT``, ``OUTLINE``, ``MARK``) → list of :class:`SheetPath`.
     texts : list of ``(X, Y, height, text)`` annotations for the ``ANNOTATION`` layer.
@@ -72,7 +72,7 @@ def _path_length(points: np.ndarray, bulges: np.ndarray, closed: bool) -> float:
 def cut_sheet(segment: Segment, which: str, mode: str = "outline", kerf: float | None = None,
               rotary: bool = False, chord: float = tolerances.ROTARY_CHORD, marks: bool = True,
               annotate: bool = True) -> CutSheet:
-    """The laser sheet of one tube: slits, outline, fiducial and annotation (issue 3).
+    """The laser sheet of one tube: slits, outline, fiducial and annotation (docs/files.md "Laser files").
 
     Parameters
     ----------

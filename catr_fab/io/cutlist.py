@@ -1,4 +1,4 @@
-"""Write a cut job: ``<segment>-<tube>.dxf/.svg`` and ``cutlist.json`` (issue 3 item 5, 7).
+"""Write a cut job: ``<segment>-<tube>.dxf/.svg`` and ``cutlist.json`` (docs/files.md "Laser files").
 
 Every file is written atomically (:mod:`catr_fab.io.atomic`); the pattern is planned and
 checked in full before the first file is written, so a design that cannot be cut leaves the
@@ -37,7 +37,7 @@ def parse_formats(text: str | None) -> tuple[str, ...]:
 
 
 def job_times(robot: Robot, mode: str = "outline", kerf: float | None = None) -> dict:
-    """Per tube: the default tube-laser profile's time and cost estimate of cutting it (issue 12).
+    """Per tube: the default tube-laser profile's time and cost of cutting it (docs/job.md "Time and cost").
 
     The same plan ``catr-fab job`` writes; a tube the profile cannot cut (its kerf too wide for
     the slit) gets ``{"machine", "error"}`` instead of failing the cut list.

@@ -1,4 +1,4 @@
-"""DXF writer for a tube's unrolled cut sheet (issue 3; ezdxf).
+"""DXF writer for a tube's unrolled cut sheet (docs/files.md "Laser files"; ezdxf).
 
 R2013 document, ``$INSUNITS = 4`` (millimetres), ``$MEASUREMENT = 1`` (metric), layers
 

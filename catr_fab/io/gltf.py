@@ -1,4 +1,4 @@
-"""GLB (glTF 2.0 binary) of the tube meshes and of the assembly (issue 4, issue 14; docs/model.md §8).
+"""GLB (glTF 2.0 binary) of the tube meshes and of the assembly (docs/files.md "Meshes"; docs/model.md §8).
 
 Written with numpy (no per-vertex Python), deterministic (the same mesh gives the same bytes):
 

@@ -1,4 +1,4 @@
-"""Mesh files: binary STL, 3MF, GLB per tube and the assembly GLB (issue 4; docs/model.md §8).
+"""Mesh files: binary STL, 3MF, GLB per tube and the assembly GLB (docs/files.md "Meshes"; docs/model.md §8).
 
 Every writer returns ``bytes`` (testable in memory) and is deterministic: the same mesh gives
 the same bytes.  All three are packed with numpy here (no per-vertex Python), which also lets

@@ -1,5 +1,5 @@
 """Files of an optimiser run: ``pareto.csv``, the chosen ``design.toml``, the front plot and
-``summary.json`` (docs/model.md §8 ``optimise``; issue 5).  Shared by ``catr-fab optimise`` and the build."""
+``summary.json`` (docs/model.md §8 ``optimise``, §5).  Shared by ``catr-fab optimise`` and the build."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""STEP files (ISO 10303-21, AP214 ``automotive_design``) of exact B-rep solids (issue 14; docs/model.md §8).
+"""STEP files (ISO 10303-21, AP214 ``automotive_design``) of exact B-rep solids (docs/step.md; docs/model.md §8).
 
 Written directly from the OCP shapes of :mod:`catr_fab.mesh.brep`, entity by entity, rather than
 through OCC's ``STEPControl_Writer``: on the proximal outer tube (3962 faces) that writer took

@@ -1,6 +1,6 @@
 """A design's STEP files: every tube built, checked and serialised in worker processes, or read
-from the STEP cache, then written as ``<segment>-<tube>.step`` and ``assembly.step`` (issue 14;
-docs/step.md).  The entities and the file text are :mod:`catr_fab.io.step`'s.
+from the STEP cache, then written as ``<segment>-<tube>.step`` and ``assembly.step``
+(docs/step.md).  The entities and the file text are :mod:`catr_fab.io.step`'s.
 """
 
 from __future__ import annotations
@@ -75,7 +75,7 @@ def _write_chunks(path: Path, chunks, durable: bool) -> Path:
 
 def write_step(robot, out: str | Path, *, check: bool = True, assembly: bool = True, workers: int = 2,
                durable: bool = True, cache=True):
-    """Write ``<segment>-<tube>.step`` for every tube and ``assembly.step`` (issue 14; docs/model.md §8).
+    """Write ``<segment>-<tube>.step`` for every tube and ``assembly.step`` (docs/step.md; docs/model.md §8).
 
     Each tube is one named solid in its tube frame (docs/model.md §1.4), mm; the assembly places
     them as ``assembly.glb`` does (:func:`catr_fab.mesh.assembly.assembly_placement`, along ``z``).

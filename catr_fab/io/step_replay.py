@@ -1,4 +1,4 @@
-"""Replaying a repeated cell of STEP entities (issue 14; docs/step.md "Bytes and time").
+"""Replaying a repeated cell of STEP entities (docs/step.md "Bytes and time").
 
 A tube's solid holds one middle cell placed ``N - 2`` times (:mod:`catr_fab.mesh.brep`), so its
 STEP entities repeat: cell ``j + 1`` is cell ``j`` with every entity numbered ``size`` further

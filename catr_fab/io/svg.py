@@ -1,4 +1,4 @@
-"""SVG writer for a tube's unrolled cut sheet (issue 3; hand-written XML).
+"""SVG writer for a tube's unrolled cut sheet (docs/files.md "Laser files"; hand-written XML).
 
 ``width``/``height`` in mm and ``viewBox="0 0 W H"`` in mm, so one user unit is one
 millimetre.  One group per layer with the DXF layer names (``id`` and Inkscape layer label):

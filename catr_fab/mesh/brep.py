@@ -1,4 +1,4 @@
-"""Exact B-rep solids of the cut tubes, built face by face with OCP (issue 14; docs/model.md §1, §4).
+"""Exact B-rep solids of the cut tubes, built face by face with OCP (docs/step.md; docs/model.md §1, §4).
 
 What the solid is made of
 -------------------------

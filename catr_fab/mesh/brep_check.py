@@ -1,4 +1,4 @@
-"""Checks of an exact B-rep solid, measured with OCP on the shape itself (issue 14; docs/model.md §8).
+"""Checks of an exact B-rep solid, measured with OCP on the shape itself (docs/step.md "Checks").
 
 Every number comes from the B-rep, not from the construction that made it: ``BRepCheck`` for
 validity, ``BRepGProp`` for the volume, the topology's Euler characteristic for the genus (one

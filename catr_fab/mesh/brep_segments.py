@@ -1,4 +1,4 @@
-"""The slit contour's segments in the parameters of the tube's cylinders (issue 14; docs/step.md).
+"""The slit contour's segments in the parameters of the tube's cylinders (docs/step.md).
 
 The contour of :func:`catr_fab.fabrication.pattern.slit_contour` (lines and arcs in the unrolled
 ``(u, v)`` plane, DXF bulges) mapped to ``(U, V) = (u / R_o, base + v)``, the parameters of the

@@ -1,4 +1,4 @@
-"""Triangle meshes of the cut tubes and of the straight assembly (issue 4; docs/model.md §1, §4).
+"""Triangle meshes of the cut tubes and of the straight assembly (docs/model.md §1, §4, §4.5).
 
 How a tube is built
 -------------------
@@ -313,7 +313,7 @@ def _conform(r: np.ndarray, cols: np.ndarray, col_index: dict, on_line: dict, pi
 def build_tube_mesh(R_o: float, R_i: float, length: float, pattern_start: float, region, pitch: float,
                     N: int, *, chord: float = DEFAULT_CHORD, spine_angle: float = 0.0, name: str = "",
                     validate: bool = True) -> TubeMesh:
-    """Closed mesh of a tube of ``N`` congruent through-slits (issue 4).
+    """Closed mesh of a tube of ``N`` congruent through-slits (docs/model.md §4.5).
 
     Parameters
     ----------

@@ -1,8 +1,9 @@
 r"""Inspection of a closed tube mesh, against the analytic integrals when the design is known.
 
-Issue 4; docs/model.md §2 (the integrals), §8 (the ``inspect`` JSON keys).  Works on any triangle mesh
-(vertices + faces, e.g. read from a file another tool wrote); the tube frame is assumed: axis
-``z`` through ``x = y = 0``, base end at ``z = 0`` (the frame :mod:`catr_fab.mesh.build` writes).
+See docs/model.md §4.5 (what it compares with), §2 (the integrals), §8 (the ``inspect`` JSON keys).
+Works on any triangle mesh (vertices + faces, e.g. read from a file another tool wrote); the tube
+frame is assumed: axis ``z`` through ``x = y = 0``, base end at ``z = 0`` (the frame
+:mod:`catr_fab.mesh.build` writes).
 Everything is measured on the vertex and face arrays alone, in numpy (no knowledge of how the
 mesh was built); ``manifold3d=True`` adds manifold3d's own acceptance, genus and volume as a
 second opinion (the ``inspect`` command does; ≈ 1 s per 850k triangles, so the build does not).

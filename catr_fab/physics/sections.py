@@ -190,7 +190,7 @@ def spine_section(R_o: float, R_i: float, beta: float) -> SpineSection:
     )
 
 
-# ------------------------------------------------------------------- polygon moments (issue 4)
+# -------------------------------------------------------- polygon moments (docs/model.md §4.5)
 
 
 @dataclass(frozen=True, slots=True)
@@ -214,7 +214,7 @@ class PolygonMoments:
 
 
 def polygon_moments(rings) -> PolygonMoments:
-    """Area, centroid and central second moments of polygons by Green's theorem (issue 4).
+    """Area, centroid and central second moments of polygons by Green's theorem (docs/model.md §2, §4.5).
 
     Each ring contributes with the sign of its orientation (counter-clockwise adds,
     clockwise subtracts), so pass outer boundaries counter-clockwise and holes clockwise, as

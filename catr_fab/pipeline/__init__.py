@@ -1,4 +1,4 @@
-"""The pipeline that ``catr-fab build`` runs (docs/model.md §8; issue 7).
+"""The pipeline that ``catr-fab build`` runs (docs/model.md §8.2, §8.3).
 
 Stages run in order into a fresh temporary folder next to the destination; only when every
 stage succeeded is the folder swapped into place, so a failure leaves the previous complete
@@ -243,10 +243,11 @@ def run_build(robot: Robot, dest: Path, options: dict | None = None, progress=No
         pools, futures = [], []
         if groups and ctx.options.get("parallel", True) and "fork" in multiprocessing.get_all_start_methods():
             # The mesh and STEP stages are independent of the others and heavy: run them in other
-            # processes while this one runs the rest (issue 7: ≤ 5 s).  "fork", not "spawn": a
-            # spawned child re-imports the caller's __main__ (a script without a main guard, or
-            # stdin, breaks) and pays every import again.  One pool per group: a fork pool starts
-            # its workers at the first submit, and a sharing group must start after the imports.
+            # processes while this one runs the rest (the build's ≤ 5 s bar, benchmarks/README.md
+            # "Build end to end").  "fork", not "spawn": a spawned child re-imports the caller's
+            # __main__ (a script without a main guard, or stdin, breaks) and pays every import again.
+            # One pool per group: a fork pool starts its workers at the first submit, and a sharing
+            # group must start after the imports.
             import importlib
             from concurrent.futures import ProcessPoolExecutor
 

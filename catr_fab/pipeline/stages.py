@@ -78,7 +78,7 @@ def stage_kinematics(ctx: BuildContext) -> list[Path]:
 
 
 def stage_cut(ctx: BuildContext) -> list[Path]:
-    """Laser files ``<segment>-<tube>.dxf/.svg`` and ``cutlist.json`` (issue 3).
+    """Laser files ``<segment>-<tube>.dxf/.svg`` and ``cutlist.json`` (docs/files.md "Laser files").
 
     Options (all optional): ``cut_mode`` (``outline``), ``kerf`` (mm), ``rotary`` (False),
     ``cut_formats`` (``("dxf", "svg")``).  ``ctx.results["cut"]`` holds the cut-list dict
@@ -182,7 +182,7 @@ def stage_stiffness(ctx: BuildContext) -> list[Path]:
 
 
 def stage_verification(ctx: BuildContext) -> list[Path]:
-    """Expected push/pull sweeps per segment, workspace and Table IV numbers (issue 6).
+    """Expected push/pull sweeps per segment, workspace and Table IV numbers (docs/model.md §7).
 
     Writes ``sweep-<segment>.csv`` (docs/model.md §7 bench protocol, format in
     :mod:`catr_fab.validation.bench`) and ``verification.json``.  ``ctx.results["verification"]``
@@ -246,8 +246,8 @@ def stage_verification(ctx: BuildContext) -> list[Path]:
     return files
 
 
-#: Materials tried, in order, when the design's own material admits no physical design: the
-#: report then shows what the front would be, labelled as such (issue 5: say it plainly).
+#: Materials tried, in order, when the design's own material admits no physical design
+#: (docs/model.md §5.6): the report then shows what the front would be, plainly labelled as such.
 OPTIMISE_FALLBACK_MATERIALS = ("SS304-spring", "NiTi")
 #: The build's front resolution: 8–20 stage-2 solves per front (≥ 20 designs per pair, ≈ 0.3 s
 #: for both pairs); ``catr-fab optimise`` traces the full 25–120.
@@ -255,7 +255,7 @@ BUILD_FRONT = {"min_points": 8, "max_points": 20}
 
 
 def stage_optimise(ctx: BuildContext) -> list[Path]:
-    """The slit optimiser's front for the design's tubes, into ``optimise/`` (issues 5, 7).
+    """The slit optimiser's front for the design's tubes, into ``optimise/`` (docs/files.md "Optimiser").
 
     The build evaluates, it does not replace the design: the physical formulation (docs/model.md §5) is
     traced for the design's own materials; when they admit no design (SS304-annealed does not,
@@ -291,12 +291,12 @@ def stage_optimise(ctx: BuildContext) -> list[Path]:
     return files
 
 
-#: Six position targets on a line across the workspace (paper Fig. 10 prints none; issue 6).
+#: Six position targets on a line across the workspace (paper Fig. 10 prints none; docs/model.md §7.3).
 IK_LINE = ((25.0, -15.0, 40.0), (25.0, 15.0, 40.0))
 
 
 def stage_ik(ctx: BuildContext) -> list[Path]:
-    """``ik.json``: the six-point line path solved by the fast IK, warm and cold (issue 6, 7).
+    """``ik.json``: the six-point line path solved by the fast IK, warm and cold (docs/model.md §7.3).
 
     Seconds are measured here and kept out of every file (deterministic outputs); they reach the
     report through ``ctx.results["ik"]`` only.
@@ -378,7 +378,7 @@ def stage_report(ctx: BuildContext) -> list[Path]:
 
 
 def stage_mesh(ctx: BuildContext) -> list[Path]:
-    """Meshes ``<segment>-<tube>.<fmt>`` and ``assembly.glb`` (issue 4; docs/model.md §8).
+    """Meshes ``<segment>-<tube>.<fmt>`` and ``assembly.glb`` (docs/files.md "Meshes"; docs/model.md §8).
 
     Options: ``chord`` (mm; default ``None``: the angular step
     :data:`catr_fab.mesh.build.DEFAULT_ANGULAR_STEP` on every tube), ``mesh_formats`` (default

@@ -1,1 +1,1 @@
-"""HTML design report (issue 7)."""
+"""HTML design report (docs/files.md "Report and manifest")."""

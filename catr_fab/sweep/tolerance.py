@@ -73,7 +73,7 @@ DISTRIBUTIONS = ("normal", "uniform", "triangular", "fixed")
 #: Normal deviates are clipped at this many sigma (= 2 width).
 CLIP_SIGMA = 6.0
 
-#: The default tolerance file (the issue's figures; docs/sweep.md).  Every width is a half-width.
+#: The default tolerance file (docs/sweep.md "What varies on a cut tube").  Every width is a half-width.
 DEFAULT_TOLERANCES = """\
 # Tolerances of the cut tubes (mm and rad); `width` is a half-width, `normal` reads it as 3 sigma.
 kerf_nominal = 0.025        # the kerf the cut files compensate (mm)
