@@ -12,6 +12,24 @@ REPO = Path(__file__).resolve().parent.parent
 TEMPLATES = REPO / "templates"
 
 
+#: Fixtures that make a test ``slow``: the full build of the paper design (its first build in a
+#: session solves the finite-element stiffness, ≈ 45 s) and the paper design's STEP files.
+SLOW_FIXTURES = frozenset({"paper_build", "paper_step"})
+
+
+def pytest_collection_modifyitems(config, items):
+    """Every test that needs a :data:`SLOW_FIXTURES` fixture is marked ``slow``; the other slow
+    tests are marked where they are.  ``pytest -m "not slow"`` skips them locally; CI runs all."""
+    for item in items:
+        names = set(getattr(item, "fixturenames", ()))
+        if SLOW_FIXTURES & names:
+            item.add_marker(pytest.mark.slow)
+        if "paper_build" in names or item.get_closest_marker("paper_build_group"):
+            # one worker builds the paper design once and runs every test that reads it
+            # (pytest-xdist --dist loadgroup); the other worker runs the rest meanwhile
+            item.add_marker(pytest.mark.xdist_group("paper-build"))
+
+
 @pytest.fixture(scope="session", autouse=True)
 def stiffness_cache(tmp_path_factory):
     """The caches of every run in the tests (``$CATR_FAB_CACHE``: its ``stiffness`` and ``step``

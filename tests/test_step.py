@@ -428,6 +428,7 @@ def test_cli_step(small_design, tmp_path, capsys):
     assert main(["step", str(small_design), "-o", str(tmp_path), "--workers", "0"]) == 2
 
 
+@pytest.mark.slow
 def test_paper_design_files_read_back(paper_robot, tmp_path, gmsh_session):
     files, summary = step_files.write_step(paper_robot, tmp_path, cache=False)
     for t, path in zip(summary["tubes"], files):

@@ -11,9 +11,13 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 TEMPLATE = Path(__file__).resolve().parents[2] / "templates" / "paper-single-segment.toml"
 
 
+@pytest.mark.slow
+@pytest.mark.paper_build_group   # the same proximal tubes: their stiffness is cached by then
 def test_run_build_from_a_script_on_stdin(tmp_path):
     script = (
         "from catr_fab import load_design\n"
