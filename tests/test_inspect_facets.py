@@ -1,7 +1,7 @@
 """`inspect` compares a mesh with the design faceted as the mesh is (docs/model.md §4.5).
 
 A shipped 1 µm mesh passes at the 2e-4 bar (the smooth integrals of §2 fail it by 1e-3 to
-5e-3, as they should); a wrong mesh still fails, and says why: a slit filled in, both radii
+5e-3, as they should); a wrong mesh still fails, and says why: a slit missing, both radii
 0.1 % large, a wall 1 µm thin, and a mirrored spine.
 """
 
@@ -15,7 +15,7 @@ import pytest
 
 from catr_fab import tolerances
 from catr_fab.cli import main
-from catr_fab.io.meshfiles import mesh_bytes, read_mesh
+from catr_fab.io.meshfiles import mesh_bytes
 from catr_fab.mesh.build import tube_mesh
 from catr_fab.mesh.facets import faceted_volume, facets_of_ring, ring_corners
 from catr_fab.mesh.inspect import inspect_mesh, tube_reference
@@ -117,8 +117,12 @@ def test_the_text_output_names_the_reference(shipped, capsys):
 
 
 def test_a_random_valid_design_passes_strict(paper_robot, tmp_path, capsys):
-    """A design unlike the paper's (other radii, spine, slit count and pitch), shipped at 1 µm."""
+    """A design unlike the paper's (other radii, spine, slit count and pitch), written to a
+    design file, meshed by ``catr-fab mesh`` at the shipped 1 µm and inspected by the CLI."""
     import dataclasses
+
+    from catr_fab.design.model import Robot
+    from catr_fab.io.design_toml import dumps_design
 
     rng = np.random.default_rng(20261222)
     seg = paper_robot.segments[0]
@@ -132,17 +136,23 @@ def test_a_random_valid_design_passes_strict(paper_robot, tmp_path, capsys):
                                 slits=dataclasses.replace(seg.outer.slits, beta=beta, l_s=l_s, d_g=L / N - d_s, N=N,
                                                           n=n, d_s=d_s, d_h=d_h, theta_s=theta_s,
                                                           table1_waivers=("l_s", "d_g", "theta_s", "d_h", "d_s")))
-    seg = dataclasses.replace(seg, length=L, outer=outer)
-    m = tube_mesh(seg, "outer", chord=tolerances.SHIP_CHORD)
-    V, F = read_mesh(_write(tmp_path / "random-outer.stl", m))
-    res = inspect_mesh(V, F, tube_reference(seg, "outer"), slits="all", manifold3d=True)
-    assert res["passed"] is True, res["failures"]
-    assert res["genus"] == 1 + N and len(res["details"]["slits"]) == N
-
-
-def _write(path, m):
-    path.write_bytes(mesh_bytes("stl", m.vertices, m.faces))
-    return path
+    inner = seg.inner
+    inner = dataclasses.replace(inner, od=2 * (R_o - 0.1) - 0.1, id=2 * (R_o - 0.1) - 0.3, base_length=2.0,
+                                tip_length=0.5, slits=dataclasses.replace(
+                                    inner.slits, n=1, N=N, d_g=L / N - inner.slits.d_s, table1_waivers=("l_s", "d_g"),
+                                    l_s=((2 * math.pi - inner.slits.beta) * (R_o - 0.15) + 2 * inner.slits.flank_run) / 2))
+    seg = dataclasses.replace(seg, length=L, outer=outer, inner=inner, stroke=(-min(2.5, L / 2), min(2.5, L / 2)))
+    design = tmp_path / "random.toml"
+    design.write_text(dumps_design(Robot(name="random", segments=(seg,))), "utf-8")
+    assert main(["mesh", str(design), "-o", str(tmp_path / "m"), "--format", "stl"]) == 0
+    capsys.readouterr()
+    for which, n_slits in (("outer", N), ("inner", N)):
+        path = tmp_path / "m" / f"proximal-{which}.stl"
+        assert main(["inspect", str(path), "--design", str(design), "--all-slits", "--strict", "--json"]) == 0
+        res = json.loads(capsys.readouterr().out)
+        assert res["passed"] is True and res["reference"]["kind"] == "faceted", res["failures"]
+        assert res["genus"] == 1 + n_slits and len(res["details"]["slits"]) == n_slits
+        assert res["reference"]["chord"] <= tolerances.SHIP_CHORD * (1 + 1e-6)
 
 
 # ------------------------------------------------------------ wrong meshes still fail
@@ -162,21 +172,24 @@ def _strict_json(tmp_path, V, F, capsys) -> tuple[int, dict]:
     return rc, json.loads(capsys.readouterr().out)
 
 
-def test_a_slit_filled_in_fails_on_its_genus(distal_inner, tmp_path, capsys):
-    import manifold3d
+def test_a_slit_missing_fails_on_its_genus(distal_inner, tmp_path, capsys):
+    """The same tube with its last slit left uncut (one slit fewer, the tip land one pitch longer:
+    the same length, every other slit where it was), inspected as the design tube."""
+    import dataclasses
 
-    seg, ref, V, F = distal_inner
-    z0, z1 = ref.bands[ref.N // 2]
-    tube = seg.inner
-    solid = manifold3d.Manifold(manifold3d.Mesh(vert_properties=V.astype(np.float32), tri_verts=F.astype(np.uint32)))
-    h = 2 * (z1 - z0)
-    ring = (manifold3d.Manifold.cylinder(h, tube.R_o * 0.999, tube.R_o * 0.999, 256)
-            - manifold3d.Manifold.cylinder(h, tube.R_i * 1.001, tube.R_i * 1.001, 256)).translate((0, 0, z0 - h / 4))
-    filled = (solid + ring).to_mesh()
-    rc, res = _strict_json(tmp_path, np.asarray(filled.vert_properties)[:, :3], np.asarray(filled.tri_verts), capsys)
+    seg, ref, _V, _F = distal_inner
+    t = seg.inner
+    short = dataclasses.replace(t, tip_length=t.tip_length + t.slits.pitch,
+                                slits=dataclasses.replace(t.slits, N=t.slits.N - 1))
+    uncut = dataclasses.replace(seg, length=seg.length - t.slits.pitch, inner=short)
+    m = tube_mesh(uncut, "inner", chord=tolerances.SHIP_CHORD)
+    assert max(m.vertices[:, 2]) == pytest.approx(ref.length, abs=1e-9)
+    rc, res = _strict_json(tmp_path, m.vertices, m.faces, capsys)
     assert rc == 1 and res["passed"] is False
     assert res["genus"] == ref.N   # one hole fewer than 1 + N
     assert any(f.startswith(f"genus {ref.N}, expected {ref.N + 1}") for f in res["failures"])
+    # and the last slit's band holds the whole ring, not the spine
+    assert res["relative_error"]["sections"]["spine"]["area"] > 5
 
 
 def test_both_radii_0_1_percent_large_fail(distal_inner, tmp_path, capsys):
@@ -233,8 +246,9 @@ def test_the_build_inspects_its_shipped_meshes_and_keeps_the_convergence_check(p
     for name, t in data["tubes"].items():
         assert t["reference"]["kind"] == "faceted" and t["passed"] is True, name
         assert t["mesh"]["chord"] == tolerances.SHIP_CHORD
-        # the mesh files hold these arrays: the reference is theirs to rounding
-        assert max(abs(e) for e in _errors(t)) < 1e-12, name
+        # the mesh files hold these arrays: the reference is theirs to rounding (and to the
+        # 1e-8-relative grid of manifold3d's CrossSection booleans in the through-slit section)
+        assert max(abs(e) for e in _errors(t)) < 1e-9, name
         assert len(t["details"]["slits"]) == 3        # first, middle, last
     conv = data["convergence"]
     assert conv["against"] == "smooth" and conv["passed"] is True

@@ -154,9 +154,10 @@ def test_paper_tubes_at_a_coarse_resolution(paper_robot):
         dphi = 2 * math.pi / m.segments_per_turn
         for q, e in res["relative_error"]["sections"]["spine"].items():
             assert abs(e) < 0.5 * dphi**2, (m.name, q, e)
-        # against the design faceted as the mesh is, only rounding is left
+        # against the design faceted as the mesh is, only rounding is left (and the 1e-8-relative
+        # grid of manifold3d's CrossSection booleans)
         fac = inspect_mesh(m.vertices, m.faces, tube_reference(seg, which), slits=[0])
-        assert fac["passed"] and max(abs(e) for e in fac["relative_error"]["sections"]["spine"].values()) < 1e-12
+        assert fac["passed"] and max(abs(e) for e in fac["relative_error"]["sections"]["spine"].values()) < 1e-9
 
 
 def test_inner_tube_spine_is_at_pi(paper_robot):

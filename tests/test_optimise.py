@@ -297,11 +297,14 @@ def test_relaxation_bounds_the_integer_optimum(results, paper_robot):
     assert rel["tube_density_relaxed"]["inner"] == pytest.approx(30 * 0.06 / 0.36, rel=1e-6)
     assert rel["K_integer"] <= rel["K_relaxed"] * (1 + 1e-9)
     assert rel["integrality_gap"] == pytest.approx(1 - 4.98 / 5.0, abs=1e-6)
-    # The same linear-fractional program as a DQCP (quasilinear ratio) agrees.
-    ds, dg = cp.Variable(pos=True), cp.Variable(pos=True)
-    prob = cp.Problem(cp.Maximize(30 * ds / (ds + dg)), [ds >= 0.03, ds <= 0.06, dg >= 0.3, dg <= 0.6])
-    prob.solve(qcp=True, low=0.0, high=30.0)
-    assert prob.value == pytest.approx(rel["tube_density_relaxed"]["inner"], rel=1e-4)
+    # The same linear-fractional program, made linear by the Charnes-Cooper substitution
+    # y = (d_s, d_g) / (d_s + d_g), t = 1 / (d_s + d_g), agrees.  (An LP, not cvxpy's DQCP
+    # bisection: the bisection's conic solves fail on some cvxpy/solver releases.)
+    ys, yg, t = cp.Variable(nonneg=True), cp.Variable(nonneg=True), cp.Variable(nonneg=True)
+    prob = cp.Problem(cp.Maximize(30 * ys), [ys + yg == 1, ys >= 0.03 * t, ys <= 0.06 * t, yg >= 0.3 * t,
+                                            yg <= 0.6 * t])
+    prob.solve()
+    assert prob.value == pytest.approx(rel["tube_density_relaxed"]["inner"], rel=1e-6)
 
 
 def test_nsga2_finds_nothing_better(nitinol):
