@@ -256,3 +256,16 @@ def test_the_build_inspects_its_shipped_meshes_and_keeps_the_convergence_check(p
         assert t["reference"] == {"kind": "smooth"}
         errs = [e for e in _errors(t)]
         assert all(-RTOL < e <= 1e-12 for e in errs), (name, errs)   # inscribed facets: small, negative
+
+
+def test_a_solid_rod_is_not_a_tube_exit_2(tmp_path, capsys):
+    """No bore: there are no inner facets to build a reference from, and the CLI says so."""
+    import trimesh
+
+    rod = trimesh.creation.cylinder(radius=0.4, height=71.0, sections=45)
+    rod.apply_translation((0, 0, 35.5))
+    path = tmp_path / "rod.stl"
+    rod.export(path)
+    assert main(["inspect", str(path), "--tube", "distal-inner", "--json"]) == 2
+    err = capsys.readouterr().err
+    assert "0 inner facet corners" in err and "not a tube of radii 0.4/0.3 mm" in err

@@ -133,7 +133,7 @@ def facets_of_ring(rings, R_o: float, R_i: float, centre: float) -> Facets:
     outer, inner = np.unique(phi[r > mid]), np.unique(phi[r <= mid])
     if len(outer) < 3 or len(inner) < 3:
         raise GeometryError(f"the slice has {len(outer)} outer and {len(inner)} inner facet corners: "
-                            "not a tube of radii {R_o:g}/{R_i:g} mm")
+                            f"not a tube of radii {R_o:g}/{R_i:g} mm")
     return Facets(outer=outer, inner=inner, R_o=float(R_o))
 
 
