@@ -22,8 +22,9 @@ import numpy as np
 
 from catr_fab.io.design_toml import load_design
 from catr_fab.kinematics.fk import RobotModel
-from catr_fab.kinematics.workspace import (ALPHA, PAPER_VOLUME_CM3, angle_limited_model, dexterity_map, hull_volume,
-                                           paper_angles, projections, sample_tips, volumes)
+from catr_fab.kinematics.workspace import (ALPHA, angle_limited_model, dexterity_map, hull_volume, projections,
+                                           sample_tips, volumes)
+from catr_fab.validation.workspace import PAPER_VOLUME_CM3, paper_angles
 
 HERE = Path(__file__).resolve().parent
 

@@ -20,6 +20,43 @@ EDGE = ("io", "report", "pipeline", "cli")
 
 MAX_LINES = 620  # "about 600": a file past this wants splitting by concept
 
+#: The declared order of the packages (docs/architecture.md), lowest first: a module may import
+#: its own package, the packages of its own layer's earlier entries never (siblings stay apart),
+#: and any package of a lower layer.  The package root ``catr_fab`` (its public facade) is on top.
+LAYERS: tuple[tuple[str, ...], ...] = (
+    ("errors", "tolerances", "check"),     # the base: the error root, named tolerances, Check
+    ("design",),                           # the design model, loaded and validated
+    ("physics",),                          # formulas on the design: sections, slits, statics
+    ("fabrication",),                      # the cut pattern and its plan, from the design
+    ("mesh", "kinematics", "optimise"),    # meshes and solids of the cut, FK/IK, slit optimiser
+    ("validation",),                       # checks, paper comparisons, bench expectations
+    ("sweep",),                            # tolerance and design sweeps over the model
+    ("io",),                               # formats: objects to bytes and back
+    ("report",),                           # the HTML report and its figures
+    ("pipeline",),                         # the build's stages
+    ("cli",),                              # the command line
+    ("__init__",),                         # the package root re-exports the public API
+)
+
+#: Imports against :data:`LAYERS` that are still to be moved (docs/architecture.md "Still to
+#: move").  The test fails on any other, and on an entry here that is gone (remove it then),
+#: so the list only shrinks.
+KNOWN_AGAINST_THE_LAYERS = frozenset({
+    "catr_fab.design.model -> catr_fab.physics",              # accessors of the slit formulas
+    "catr_fab.design.model -> catr_fab.physics.slit",
+    "catr_fab.physics.fe.cell -> catr_fab.fabrication.pattern",   # FE meshes the cut contour
+    "catr_fab.physics.fe.stiffness -> catr_fab.fabrication.pattern",
+    "catr_fab.optimise.model -> catr_fab.validation.paper",   # Table II/III for the comparison
+    "catr_fab.optimise.run -> catr_fab.validation.analysis",  # the summary's analyse
+    "catr_fab.sweep.run -> catr_fab.io.atomic",               # the sweep writes its own files
+    "catr_fab.sweep.run -> catr_fab.io.jsonio",
+    "catr_fab.sweep.run -> catr_fab.io.sweep_toml",
+    "catr_fab.report.render -> catr_fab.pipeline.result",     # the BuildResult type
+})
+
+#: Who may read the paper's published numbers (they are data to compare with, not inputs).
+PAPER_READERS = ("validation", "report", "pipeline", "cli")
+
 
 def _module_name(path: Path) -> str:
     rel = path.relative_to(PACKAGE.parent).with_suffix("")
@@ -67,6 +104,33 @@ def _graph() -> dict[str, set[str]]:
 def _concern(module: str) -> str:
     parts = module.split(".")
     return parts[1] if len(parts) > 1 else "__init__"
+
+
+def _layered_edges() -> list[tuple[str, str]]:
+    """Every import between two catr_fab modules, ``from catr_fab import tolerances`` counted as
+    an import of ``catr_fab.tolerances`` only, and ``__version__`` not counted (the root package
+    is imported before any module of it anyway: reading its version climbs nothing)."""
+    modules = _modules()
+    edges = set()
+    for name, path in modules.items():
+        for mod, names in _imports(path, modules):
+            if mod == name or mod not in modules or (mod == "catr_fab" and set(names) <= {"__version__"}):
+                continue
+            edges.add((name, mod))
+    return sorted(edges)
+
+
+def against_the_layers(edges, layers=LAYERS) -> list[str]:
+    """The edges ``a -> b`` whose package ``b`` is not below (or the same as) ``a``'s in ``layers``."""
+    rank = {c: i for i, layer in enumerate(layers) for c in layer}
+    bad = []
+    for a, b in edges:
+        ca, cb = _concern(a), _concern(b)
+        unknown = [c for c in (ca, cb) if c not in rank]
+        assert not unknown, f"package(s) {unknown} are not in LAYERS: give them a layer (and docs/architecture.md a paragraph)"
+        if ca != cb and rank[cb] >= rank[ca]:
+            bad.append(f"{a} -> {b}")
+    return bad
 
 
 def test_no_import_cycle():
@@ -150,3 +214,51 @@ def test_the_repository_refers_to_nothing_outside_it():
             if any(n in line for n in needles):
                 hits.append(f"{f.relative_to(root)}:{i}: {line.strip()[:80]}")
     assert not hits, f"{len(hits)} references to files outside the repository, e.g.\n" + "\n".join(hits[:10])
+
+
+def test_imports_follow_the_declared_layers():
+    bad = set(against_the_layers(_layered_edges()))
+    new = sorted(bad - KNOWN_AGAINST_THE_LAYERS)
+    gone = sorted(KNOWN_AGAINST_THE_LAYERS - bad)
+    assert not new, "imports against the layers (tests/test_architecture.py LAYERS):\n" + "\n".join(new)
+    assert not gone, "moved, so remove from KNOWN_AGAINST_THE_LAYERS:\n" + "\n".join(gone)
+
+
+def test_the_layer_check_fails_on_a_wrong_import():
+    """Shown on edges made up for the purpose: physics reading validation, fabrication reading
+    mesh (siblings of a layer do not import each other unless ordered), io reading the pipeline."""
+    wrong = [("catr_fab.physics.statics", "catr_fab.validation.paper"),
+             ("catr_fab.kinematics.fk", "catr_fab.mesh.build"),
+             ("catr_fab.io.dxf", "catr_fab.pipeline.stages")]
+    right = [("catr_fab.validation.paper", "catr_fab.physics.statics"),
+             ("catr_fab.mesh.build", "catr_fab.fabrication.pattern"),
+             ("catr_fab.pipeline.stages", "catr_fab.io.dxf"),
+             ("catr_fab.physics.fe.cell", "catr_fab.physics.sections")]
+    assert against_the_layers(wrong) == [f"{a} -> {b}" for a, b in wrong]
+    assert against_the_layers(right) == []
+
+
+def test_the_published_numbers_are_read_by_validation_and_the_report_only():
+    bad = [f"{a} -> {b}" for a, b in _layered_edges()
+           if b == "catr_fab.validation.paper" and _concern(a) not in PAPER_READERS]
+    assert set(bad) <= KNOWN_AGAINST_THE_LAYERS, "\n".join(sorted(set(bad) - KNOWN_AGAINST_THE_LAYERS))
+
+
+def test_every_package_has_its_paragraph_in_docs_architecture():
+    """docs/architecture.md describes every package of catr_fab/ (and the layers hold them all)."""
+    import re
+
+    doc = (PACKAGE.parent / "docs" / "architecture.md").read_text("utf-8")
+    described = set(re.findall(r"^- `([a-z_]+)`: ", doc, re.M))
+    packages = {p.name for p in PACKAGE.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
+    modules = {p.stem for p in PACKAGE.glob("*.py") if p.stem != "__init__"}
+    assert packages | modules == described, (f"no paragraph: {sorted((packages | modules) - described)}; "
+                                             f"no such package: {sorted(described - (packages | modules))}")
+    layered = {c for layer in LAYERS for c in layer} - {"__init__"}
+    assert layered == packages | modules, sorted(layered ^ (packages | modules))
+    # the known exceptions are the ones the page lists under "Still to move"
+    still = doc[doc.index("## Still to move"):]
+    for edge in KNOWN_AGAINST_THE_LAYERS:
+        a, b = (m.removeprefix("catr_fab.") for m in edge.split(" -> "))
+        assert a.rsplit(".", 1)[0] in still or a in still, edge
+

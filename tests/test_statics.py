@@ -11,13 +11,13 @@ from catr_fab.physics.kinetostatics import tip_position
 from catr_fab.physics.sections import bend_moment
 from catr_fab.physics.statics import (
     G_N_PER_GRAM,
-    TABLE_IV,
     SegmentStatics,
     actuation_force,
     linear_deflection,
     load_deviation,
     solve_deflection,
 )
+from catr_fab.validation.table_iv import TABLE_IV
 
 
 @pytest.fixture(scope="module")
@@ -126,7 +126,7 @@ def test_shooting_equals_solve_bvp(st):
 
 def test_table_iv_calibration_constant_is_the_fit(seg):
     """TABLE_IV_EI_FIT is what fit_stiffness computes from Table IV (to its 0.1 % xatol)."""
-    from catr_fab.physics.statics import TABLE_IV_EI_FIT, fit_stiffness, table_iv_fast
+    from catr_fab.validation.table_iv import TABLE_IV_EI_FIT, fit_stiffness, table_iv_fast
 
     fit = fit_stiffness(seg, "force")
     assert fit["EI"] == pytest.approx(TABLE_IV_EI_FIT, rel=2e-3)

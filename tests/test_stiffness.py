@@ -251,7 +251,7 @@ def test_cache_key_is_per_tube_and_follows_the_cell(paper_robot):
 def test_report_data(coarse, paper_robot, cache_dir):
     """Report section: strain map SVG, Table IV beside three predictions with their rms, forces vs the gauge."""
     from catr_fab.io.stiffness_cache import stiffness_report
-    from catr_fab.physics.statics import TABLE_IV, TABLE_IV_EI_FIT, table_iv_fast
+    from catr_fab.validation.table_iv import TABLE_IV, TABLE_IV_EI_FIT, table_iv_fast
 
     rep = stiffness_report(paper_robot, "coarse", cache_dir=cache_dir)
     assert rep["strain_map"]["svg"].startswith("<svg")

@@ -10,7 +10,6 @@ import pytest
 from catr_fab.errors import InputError
 from catr_fab.kinematics.fk import RobotModel, forward
 from catr_fab.kinematics.workspace import (
-    PAPER_VOLUME_CM3,
     _dex_from,
     _fibonacci,
     _shifts6,
@@ -19,13 +18,18 @@ from catr_fab.kinematics.workspace import (
     angle_limited_volume,
     dexterity,
     hull_volume,
-    paper_angles,
     projections,
     sample_inputs,
     sample_tips,
     voxel_volume,
     volumes,
     workspace_volumes,
+)
+from catr_fab.validation.workspace import (
+    PAPER_VOLUME_CM3,
+    paper_angle_limited_volume,
+    paper_angles,
+    paper_workspace_volumes,
 )
 
 
@@ -157,21 +161,23 @@ def test_angle_limited_model_is_bounded_by_the_angle_only(model):
 def test_lock_bounded_and_angle_limited_volumes_side_by_side(model):
     import dataclasses
 
-    w = workspace_volumes(model, n=20_000, seed=2, hull=False)
-    assert set(w) == {"lock_bounded", "angle_limited", "paper_cm3"} and w["paper_cm3"] == PAPER_VOLUME_CM3
+    w = paper_workspace_volumes(model, n=20_000, seed=2, hull=False)
+    assert set(w) == {"lock_bounded", "angle_limited", "paper_cm3"} and w["paper_cm3"] == PAPER_VOLUME_CM3 == 870.0
+    assert workspace_volumes(model, n=20_000, seed=2, hull=False)["angle_limited"] is None   # no angles given
     lock, ang = w["lock_bounded"], w["angle_limited"]
     assert ang["angles_deg"] == pytest.approx([170.0, 160.0], rel=1e-15)
     # 170°/160° either way curl the tip further back than the 75.8°-pull / 99.7°-push proximal
     # segment can, so the angle-limited workspace reaches lower and holds more
     assert ang["extent_mm"]["z_min"] < lock["extent_mm"]["z_min"]
     assert ang["voxel_cm3"] > lock["voxel_cm3"]
-    assert angle_limited_volume(model, n=20_000, seed=2, hull=False)["voxel_cm3"] == ang["voxel_cm3"]
+    assert angle_limited_volume(model, paper_angles(model), n=20_000, seed=2, hull=False)["voxel_cm3"] == ang["voxel_cm3"]
+    assert paper_angle_limited_volume(model, n=20_000, seed=2, hull=False)["voxel_cm3"] == ang["voxel_cm3"]
     # not the paper's robot: no stated angles, so ask for them
     other = RobotModel(tuple(dataclasses.replace(s, name=f"s{j}") for j, s in enumerate(model.segments)))
     assert paper_angles(other) is None
-    assert workspace_volumes(other, n=2000, hull=False)["angle_limited"] is None
+    assert paper_workspace_volumes(other, n=2000, hull=False)["angle_limited"] is None
     with pytest.raises(InputError, match="not the paper's"):
-        angle_limited_volume(other, n=2000)
+        paper_angle_limited_volume(other, n=2000)
 
 
 def test_projections_count_every_sample(model):

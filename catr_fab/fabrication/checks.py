@@ -49,7 +49,7 @@ from catr_fab.fabrication.pattern import (
     wave,
 )
 from catr_fab.physics import slit
-from catr_fab.validation.design_checks import Check
+from catr_fab.check import Check
 
 __all__ = ["FAB_CHORD", "fabrication_checks", "measure_tube", "tube_fabrication_checks"]
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from catr_fab.validation.design_checks import Check
+from catr_fab.check import Check
 from catr_fab.design.model import Robot
 from catr_fab.fabrication.checks import tube_fabrication_checks
 from catr_fab.fabrication.pattern import PatternError

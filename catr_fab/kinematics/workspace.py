@@ -6,11 +6,12 @@ design's ranges, :meth:`~catr_fab.kinematics.fk.RobotModel.bounds`: ``D_p`` with
 design ``q_p`` is inactive (range ``[0, 0]``), as in the paper, and :func:`sample_tips` can
 widen it (``q_p_range``) to study an active proximal translation.
 
-Beside that lock-bounded workspace, :func:`angle_limited_volume` measures the one the paper's
-stated maximum angles would give (Table II: 170° proximal, 160° distal, either way, stroke and
-locks ignored), and :func:`workspace_volumes` returns the two side by side with the paper's
-870 cm³.  On the paper design the locks stop the proximal segment at 75.8° pulled and the stroke
-at 99.7° pushed, well short of 170°, so the lock-bounded volume is the smaller.
+Beside that lock-bounded workspace, :func:`angle_limited_volume` measures the one given maximum
+angles would give (either way, stroke and locks ignored), and :func:`workspace_volumes` returns
+the two side by side; :mod:`catr_fab.validation.workspace` runs them at the paper's stated
+angles (Table II: 170° proximal, 160° distal) beside its 870 cm³.  On the paper design the locks
+stop the proximal segment at 75.8° pulled and the stroke at 99.7° pushed, well short of 170°, so
+the lock-bounded volume is the smaller.
 
 Volume, two methods (and an upper bound)
 ----------------------------------------
@@ -55,17 +56,14 @@ from dataclasses import replace
 
 from catr_fab.errors import InputError
 from catr_fab.kinematics.fk import RobotModel, forward
-from catr_fab.validation.paper import TABLE2_THETA_MAX_DEG, WORKSPACE_CM3
 
 __all__ = [
-    "PAPER_VOLUME_CM3",
     "sample_inputs",
     "sample_tips",
     "hull_volume",
     "voxel_volume",
     "alpha_volume",
     "volumes",
-    "paper_angles",
     "angle_limited_model",
     "angle_limited_volume",
     "workspace_volumes",
@@ -74,9 +72,6 @@ __all__ = [
     "dexterity",
     "dexterity_map",
 ]
-
-#: The paper's reported task-space volume (cm³) of the Table II design with ``q_p`` inactive.
-PAPER_VOLUME_CM3 = WORKSPACE_CM3
 
 #: Default samples per voxel of the occupancy estimate (see the module docstring): with the
 #: paper design's very uneven task-space density, fewer leave rim voxels empty that one closing
@@ -213,15 +208,6 @@ def volumes(points, spv: float = SAMPLES_PER_VOXEL, hull: bool = True, alpha: fl
     }
 
 
-def paper_angles(model: RobotModel) -> tuple[float, ...] | None:
-    """The paper's stated maximum bending angles (rad; Table II, by segment name), or ``None``
-    when a segment of ``model`` has no such name (not the paper's robot)."""
-    try:
-        return tuple(math.radians(TABLE2_THETA_MAX_DEG[s.name]) for s in model.segments)
-    except KeyError:
-        return None
-
-
 def angle_limited_model(model: RobotModel, angles) -> RobotModel:
     """``model`` with each segment's bending angle limited to ``angles[j]`` (rad) either way.
 
@@ -243,24 +229,17 @@ def angle_limited_model(model: RobotModel, angles) -> RobotModel:
     return RobotModel(tuple(segs))
 
 
-def angle_limited_volume(model: RobotModel, angles=None, n: int = 1_000_000, seed: int = 0,
-                         **volume_kw) -> dict:
+def angle_limited_volume(model: RobotModel, angles, n: int = 1_000_000, seed: int = 0, **volume_kw) -> dict:
     """Workspace volume with each segment's bending angle limited to ``angles`` instead of by the
     ``D_p`` bounds (stroke and locks).
 
     What it is: the volume the robot would sweep if every segment could bend up to ``angles[j]``
-    (rad) toward either spine, the stroke ignored (:func:`angle_limited_model`).  With the
-    default ``angles=None`` these are the paper's stated maxima (Table II: 170° proximal, 160°
-    distal), which is the comparison the report draws against the paper's 870 cm³; the
-    workspace the hardware can reach is :func:`volumes` of :func:`sample_tips` (lock-bounded).
-    Returns :func:`volumes`' dict (``volume_kw`` passed on) plus ``"angles_deg"`` and ``"bound"``.
+    (rad) toward either spine, the stroke ignored (:func:`angle_limited_model`).  With the paper's
+    stated maxima (:func:`catr_fab.validation.workspace.paper_angles`: 170° proximal, 160° distal)
+    it is the comparison the report draws against the paper's 870 cm³; the workspace the hardware
+    can reach is :func:`volumes` of :func:`sample_tips` (lock-bounded).  Returns :func:`volumes`'
+    dict (``volume_kw`` passed on) plus ``"angles_deg"`` and ``"bound"``.
     """
-    if angles is None:
-        angles = paper_angles(model)
-        if angles is None:
-            raise InputError("angle-limited workspace: no angles given and the segments "
-                             f"({', '.join(s.name for s in model.segments)}) are not the paper's "
-                             f"({', '.join(TABLE2_THETA_MAX_DEG)})")
     limited = angle_limited_model(model, angles)
     P, _ = sample_tips(limited, n, seed)
     out = volumes(P, **volume_kw)
@@ -274,18 +253,15 @@ def workspace_volumes(model: RobotModel, n: int = 1_000_000, seed: int = 0, angl
     """The lock-bounded workspace volume beside the angle-limited one, for side-by-side display.
 
     ``{"lock_bounded": volumes(...) of :func:`sample_tips` (``points`` when given),
-    "angle_limited": :func:`angle_limited_volume` (``angles`` default: the paper's Table II
-    maxima; ``None`` when the model is not the paper's and no angles are given),
-    "paper_cm3": 870.0}``.  Both use ``n`` samples, ``seed`` and ``volume_kw``.
+    "angle_limited": :func:`angle_limited_volume` at ``angles`` (``None`` when no angles are
+    given)}``.  Both use ``n`` samples, ``seed`` and ``volume_kw``.
     """
     if points is None:
         points, _ = sample_tips(model, n, seed)
     lock = volumes(points, **volume_kw)
     lock["bound"] = "D_p within the stroke and the segment locks"
-    if angles is None:
-        angles = paper_angles(model)
     limited = None if angles is None else angle_limited_volume(model, angles, len(points), seed, **volume_kw)
-    return {"lock_bounded": lock, "angle_limited": limited, "paper_cm3": PAPER_VOLUME_CM3}
+    return {"lock_bounded": lock, "angle_limited": limited}
 
 
 def projections(points, bins: int = 120, extent=None) -> dict:

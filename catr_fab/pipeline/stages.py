@@ -193,9 +193,10 @@ def stage_verification(ctx: BuildContext) -> list[Path]:
     from catr_fab.io.atomic import write_text
     from catr_fab.io.csvio import write_rows
     from catr_fab.kinematics.fk import RobotModel
-    from catr_fab.physics.statics import TABLE_IV_EI_FIT, table_iv_fast, table_iv_models
+    from catr_fab.validation.table_iv import TABLE_IV_EI_FIT, table_iv_fast, table_iv_models
     from catr_fab.validation.bench import PAPER_MEAN_ERROR, expected_rows, expected_sweep
-    from catr_fab.kinematics.workspace import PAPER_VOLUME_CM3, sample_tips, workspace_volumes
+    from catr_fab.kinematics.workspace import sample_tips
+    from catr_fab.validation.workspace import paper_workspace_volumes
 
     model = RobotModel.from_design(ctx.robot)
     files = []
@@ -217,9 +218,9 @@ def stage_verification(ctx: BuildContext) -> list[Path]:
                                    "protocol": "D_p 0 -> 2 -> -2 -> 0 mm in 0.1 mm steps, each segment alone"}
     P, _ = sample_tips(model, 50_000, seed=0)
     # lock-bounded (what the robot reaches) beside the paper's 170°/160° angle-limited volume
-    both = workspace_volumes(model, points=P, hull=False)  # hull's scipy.spatial import alone costs ~0.5 s
+    both = paper_workspace_volumes(model, points=P, hull=False)  # hull's scipy.spatial import alone costs ~0.5 s
     ws = both["lock_bounded"]
-    ws.update(paper_cm3=PAPER_VOLUME_CM3, q_p="as designed (paper: inactive)", angle_limited=both["angle_limited"],
+    ws.update(paper_cm3=both["paper_cm3"], q_p="as designed (paper: inactive)", angle_limited=both["angle_limited"],
               note="quick voxel estimate (50k samples); converged hull/voxel study in benchmarks/README.md")
     ctx.results["workspace"] = ws
     ctx.results["workspace_points"] = P  # the report draws these; not written to any file

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from catr_fab.check import LEVELS
 from catr_fab.design.model import Robot
 from catr_fab.kinematics.fk import RobotModel
 from catr_fab.validation.paper import MEASURED_THETA_MAX_DEG, TABLE2_THETA_MAX_DEG, TABLE3
@@ -266,7 +267,7 @@ def report_context(result: "BuildResult") -> dict:
         if name not in parts:
             parts[name] = PARTS[name](replace(result, parts=parts))
     checks = result.analysis["checks"]
-    counts = {lvl: sum(c["level"] == lvl for c in checks) for lvl in ("error", "warning", "info")}
+    counts = {lvl: sum(c["level"] == lvl for c in checks) for lvl in LEVELS}
     return {
         "version": __version__,
         "design": result.robot.name,

@@ -1,9 +1,6 @@
 """Design checks collected as data (docs/model.md §3–§5).
 
-A :class:`Check` is one finding: ``id``, ``level`` (``error`` | ``warning`` | ``info``), a
-one-line ``message``, the measured ``value`` and the ``limit`` it is compared with (both in the
-unit named by ``unit``), and the ``subject`` (``"proximal.outer"``, ``"distal"`` …).  Checks never
-raise: a design that loads is always analysable, and the checks say what is wrong with it.
+Each finding is a :class:`~catr_fab.check.Check`.  Checks never raise: a design that loads is always analysable, and the checks say what is wrong with it.
 Fabrication checks measured on the cut geometry live with the pattern; these are the checks
 that follow from the parameters alone.
 """
@@ -11,30 +8,14 @@ that follow from the parameters alone.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
 
 from catr_fab import tolerances
+from catr_fab.check import Check
 from catr_fab.design.model import Robot, Segment, Tube, table1_violations
 from catr_fab.physics import slit
 from catr_fab.physics.kinetostatics import max_angles, offsets, spine_strain
 
-__all__ = ["Check", "design_checks", "LEVELS"]
-
-LEVELS = ("error", "warning", "info")
-
-
-@dataclass(frozen=True, slots=True)
-class Check:
-    id: str
-    level: str
-    message: str
-    subject: str
-    value: float | None = None
-    limit: float | None = None
-    unit: str = ""
-
-    def as_dict(self) -> dict:
-        return asdict(self)
+__all__ = ["design_checks"]
 
 
 def _level(bad: bool, level: str = "warning") -> str:

@@ -22,7 +22,8 @@ import numpy as np
 
 from catr_fab.design.model import Robot
 from catr_fab.errors import CatrFabError
-from catr_fab.physics.statics import TABLE_IV, TABLE_IV_EI_FIT, SegmentStatics, table_iv_fast
+from catr_fab.physics.statics import SegmentStatics
+from catr_fab.validation.table_iv import TABLE_IV, TABLE_IV_EI_FIT, table_iv_fast
 from catr_fab.validation.paper import FORCE_GAUGE_RANGE_N
 
 __all__ = ["strain_checks", "table_iv_columns", "lock_forces", "convergence_table", "strain_map_svg",
@@ -69,7 +70,7 @@ def table_iv_columns(robot: Robot, result: dict) -> dict:
     """Table IV (paper, proximal segment) beside three predictions of the force-held statics.
 
     The FE ``EI`` of the first segment (``EI_o + EI_i``), the paper's reading ``E(I_o + I_i)``
-    with the lateral ``I``, and :data:`~catr_fab.physics.statics.TABLE_IV_EI_FIT`.  Returns
+    with the lateral ``I``, and :data:`~catr_fab.validation.table_iv.TABLE_IV_EI_FIT`.  Returns
     ``{"segment", "rows": [{"Dp", "load_g", "measured"}], "columns": [{"label", "EI", "values",
     "rms", "max_abs", "note"}]}`` (mm); ``values``/``rms`` are ``None`` when the statics finds no
     equilibrium.
