@@ -34,11 +34,12 @@ def _command(samples: int, scheduler: str, out: Path) -> float:
 
 def _parts(samples: int) -> dict[str, float]:
     from catr_fab.io.design_toml import load_design
+    from catr_fab.io.sweep_toml import load_tolerances
     from catr_fab.sweep.evaluate import evaluate
     from catr_fab.sweep.run import evaluate_chunk, make_plan
     from catr_fab.sweep.tolerance import as_cut, draw
 
-    plan = make_plan("tolerance", load_design(None), samples=samples)
+    plan = make_plan("tolerance", load_design(None), samples=samples, tolerance=load_tolerances(None))
     t = time.perf_counter()
     for k in range(plan.n_chunks):
         m = len(plan.rows(k))

@@ -48,10 +48,6 @@ KNOWN_AGAINST_THE_LAYERS = frozenset({
     "catr_fab.physics.fe.stiffness -> catr_fab.fabrication.pattern",
     "catr_fab.optimise.model -> catr_fab.validation.paper",   # Table II/III for the comparison
     "catr_fab.optimise.run -> catr_fab.validation.analysis",  # the summary's analyse
-    "catr_fab.sweep.run -> catr_fab.io.atomic",               # the sweep writes its own files
-    "catr_fab.sweep.run -> catr_fab.io.jsonio",
-    "catr_fab.sweep.run -> catr_fab.io.sweep_toml",
-    "catr_fab.report.render -> catr_fab.pipeline.result",     # the BuildResult type
 })
 
 #: Who may read the paper's published numbers (they are data to compare with, not inputs).

@@ -17,7 +17,7 @@ import pytest
 from catr_fab.validation.analysis import analyse, table3_residuals
 from catr_fab.io.design_toml import load_design
 from catr_fab.validation.paper import TABLE3, TUBES_OD_ID_MM
-from catr_fab.pipeline.result import BuildResult
+from catr_fab.report.result import BuildResult
 from catr_fab.report.render import render_report
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")

@@ -26,7 +26,7 @@ from scipy import stats as sps
 
 from catr_fab.cli import main
 from catr_fab.errors import DesignError, InputError
-from catr_fab.io.sweep_toml import loads_grid, loads_tolerances
+from catr_fab.io.sweep_toml import load_tolerances, loads_grid, loads_tolerances
 from catr_fab.physics import slit
 from catr_fab.physics.kinetostatics import offsets, spine_strain
 from catr_fab.physics.sections import neutral_offset
@@ -35,10 +35,14 @@ from catr_fab.sweep.design import lhs_unit, points
 from catr_fab.sweep.evaluate import base_of, evaluate, sample_robot
 from catr_fab.sweep.figures import report_section
 from catr_fab.sweep.rows import format_values, sci12
-from catr_fab.sweep.run import make_plan, run_plan, write_outputs
+from catr_fab.pipeline.sweep_files import write_outputs
+from catr_fab.sweep.run import make_plan, run_plan
 from catr_fab.sweep.stats import src
 from catr_fab.sweep.tolerance import PARAMETERS, as_cut, draw
 from catr_fab.validation.design_checks import design_checks
+
+#: The documented default tolerances (docs/sweep.md).
+DEFAULTS = load_tolerances(None)
 
 #: Relative agreement of the vectorised outputs with the scalar path: the same functions on the
 #: same doubles, so only the order of a few operations differs (a few ulp).
@@ -264,7 +268,7 @@ def test_push_lock_is_the_min_of_two_propagated_normals(paper_robot):
 
 def test_default_tolerances_std_and_sensitivity(paper_robot):
     """Default file (uniform kerf): σ of θ_pull from first order; its SRCs are g_j σ_j / σ."""
-    plan = make_plan("tolerance", paper_robot, samples=N_PROP, seed=2)
+    plan = make_plan("tolerance", paper_robot, tolerance=DEFAULTS, samples=N_PROP, seed=2)
     res = run_plan(plan)
     spec, base = plan.tolerance, plan.base
     coef, r2 = src(res.X, res.Y)
@@ -373,7 +377,7 @@ def test_killed_worker_loses_and_duplicates_nothing(cluster, tmp_path, paper_rob
         with Client(address, timeout=20) as c:
             c.wait_for_workers(3, timeout=30)
             victim_address = next(a for a, w in c.scheduler_info()["workers"].items() if w["name"] == "victim")
-            plan = make_plan("tolerance", paper_robot, samples=30_000, seed=9, chunk=250)
+            plan = make_plan("tolerance", paper_robot, tolerance=DEFAULTS, samples=30_000, seed=9, chunk=250)
             in_hand = []
 
             def progress(done, total):
@@ -394,7 +398,7 @@ def test_killed_worker_loses_and_duplicates_nothing(cluster, tmp_path, paper_rob
 
 
 def test_unreachable_scheduler_is_bad_input(paper_robot):
-    plan = make_plan("tolerance", paper_robot, samples=10)
+    plan = make_plan("tolerance", paper_robot, tolerance=DEFAULTS, samples=10)
     with pytest.raises(InputError, match="cannot reach"):
         run_plan(plan, "tcp://127.0.0.1:9", timeout=1.0)
 
@@ -417,7 +421,7 @@ def test_interrupt_leaves_no_partial_csv(tmp_path, monkeypatch, capsys):
 
 
 def test_outputs_and_report_section(tmp_path, paper_robot):
-    plan = make_plan("tolerance", paper_robot, samples=2000, seed=4)
+    plan = make_plan("tolerance", paper_robot, tolerance=DEFAULTS, samples=2000, seed=4)
     res = run_plan(plan)
     files, _ = write_outputs(res, tmp_path)
     assert sorted(f.name for f in files) == ["sweep.csv", "sweep.json", "sweep.svg"]
@@ -499,7 +503,7 @@ def test_invalid_ranges_are_refused_up_front(tmp_path, capsys, kind, text, needl
 def test_table1_is_a_warning_for_tolerance_samples(paper_robot):
     """The paper's inner d_s = 0.06 mm sits on Table I's bound: a cut part is not refused for it
     (design sweeps keep the design's waivers: test_vectorised_rules_equal_design_checks_design)."""
-    plan = make_plan("tolerance", paper_robot, samples=500, seed=1)
+    plan = make_plan("tolerance", paper_robot, tolerance=DEFAULTS, samples=500, seed=1)
     res = run_plan(plan)
     share = dict(zip(res.warning_names, res.W.mean(axis=0)))
     assert share["table1-bound:proximal.inner"] > 0.2

@@ -14,7 +14,8 @@ _FILES = ("sweep.csv", "sweep.json", "sweep.svg")
 def cmd_sweep(args) -> int:
     """Run a tolerance or design sweep on Dask and write sweep.csv, sweep.json, sweep.svg."""
     from catr_fab.io.sweep_toml import load_grid, load_tolerances
-    from catr_fab.sweep.run import make_plan, run_plan, write_outputs
+    from catr_fab.pipeline.sweep_files import write_outputs
+    from catr_fab.sweep.run import make_plan, run_plan
 
     robot = load(args)
     out = output_dir(args.output, files=_FILES)

@@ -120,7 +120,7 @@ def stage_tolerance(ctx: BuildContext) -> list[Path]:
     """A tolerance Monte-Carlo of the design under the default tolerances into ``tolerance/`` (docs/sweep.md)."""
     import json
 
-    from catr_fab.sweep import write_sweep
+    from catr_fab.pipeline.sweep_files import write_sweep
 
     files, _summary = write_sweep(ctx.robot, ctx.out / "tolerance", samples=BUILD_SWEEP_SAMPLES, seed=0, svg=False)
     ctx.results["tolerance"] = json.loads((ctx.out / "tolerance" / "sweep.json").read_text("utf-8"))
@@ -340,7 +340,7 @@ LATE_PARTS = ("mesh", "optimise", "job", "tolerance", "stiffness")
 
 def stage_report_parts(ctx: BuildContext) -> list[Path]:
     """The report's figures that do not need the meshes, drawn while the meshes are built."""
-    from catr_fab.pipeline.result import BuildResult
+    from catr_fab.report.result import BuildResult
     from catr_fab.report.render import PARTS, report_parts
 
     ctx.results["report_parts"] = report_parts(BuildResult.from_results(ctx.robot, ctx.results),
@@ -371,7 +371,7 @@ def stage_pictures(ctx: BuildContext) -> list[Path]:
 def stage_report(ctx: BuildContext) -> list[Path]:
     from catr_fab.report.render import render_report
 
-    from catr_fab.pipeline.result import BuildResult
+    from catr_fab.report.result import BuildResult
 
     html = render_report(BuildResult.from_results(ctx.robot, ctx.results))
     (ctx.out / "report.html").write_bytes(html.encode("utf-8"))

@@ -1,6 +1,6 @@
 """The self-contained HTML design report: context building and rendering.
 
-``render_report(result)`` returns the HTML text of a :class:`~catr_fab.pipeline.result.BuildResult`;
+``render_report(result)`` returns the HTML text of a :class:`~catr_fab.report.result.BuildResult`;
 it never writes a file and computes nothing the build did not (no workspace, Table IV or mesh is
 re-run here): it arranges the build's numbers and draws them.  A section whose stage did not run
 says so.  Figures are inline SVG; there is no network access and no script.
@@ -22,7 +22,7 @@ from catr_fab.validation.paper import MEASURED_THETA_MAX_DEG, TABLE2_THETA_MAX_D
 from catr_fab.report import figures
 
 if TYPE_CHECKING:
-    from catr_fab.pipeline.result import BuildResult
+    from catr_fab.report.result import BuildResult
 
 __all__ = ["render_report", "report_context", "report_parts", "PARTS"]
 

@@ -2,7 +2,7 @@
 
 :mod:`~catr_fab.sweep.tolerance` (what varies on a cut tube), :mod:`~catr_fab.sweep.design`
 (grids and Latin hypercubes), :mod:`~catr_fab.sweep.evaluate` (the vectorised model and rules),
-:mod:`~catr_fab.sweep.run` (chunks, schedulers, outputs), :mod:`~catr_fab.sweep.stats`
+:mod:`~catr_fab.sweep.run` (chunks, schedulers, the summary), :mod:`~catr_fab.sweep.stats`
 (percentiles, sensitivities), :mod:`~catr_fab.sweep.figures` (the report section).
 """
 
@@ -10,8 +10,6 @@ from catr_fab.sweep.run import (
     make_plan,
     run_plan,
     summarise,
-    write_outputs,
-    write_sweep,
 )
 
-__all__ = ["make_plan", "run_plan", "summarise", "write_outputs", "write_sweep"]
+__all__ = ["make_plan", "run_plan", "summarise"]

@@ -19,8 +19,9 @@ Where it runs (``scheduler``):
     lost mid-sweep has its tasks (and the results it held) recomputed elsewhere by the
     scheduler, and since rows are keyed by chunk index none is lost or written twice.
 
-Nothing is written until every chunk is in: ``sweep.csv`` and ``sweep.json`` are then written
-atomically (:mod:`catr_fab.io.atomic`), so an interrupted sweep leaves no partial file.
+Nothing is written here: the result comes back once every chunk is in, and
+:mod:`catr_fab.pipeline.sweep_files` then writes ``sweep.csv`` and ``sweep.json`` atomically,
+so an interrupted sweep leaves no partial file.
 """
 
 from __future__ import annotations
@@ -31,7 +32,6 @@ import os
 import pickle
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -53,9 +53,7 @@ __all__ = [
     "SweepResult",
     "run_plan",
     "summarise",
-    "write_outputs",
     "headline_outputs",
-    "write_sweep",
 ]
 
 #: Samples per Dask task: hundreds of vectorised analytic samples, so that a task costs a few
@@ -113,9 +111,8 @@ def make_plan(kind: str, robot, samples: int | None = None, seed: int = 0, chunk
     chunk = _whole(chunk, "--chunk", 1, 100_000)
     if kind == "tolerance":
         if tolerance is None:
-            from catr_fab.io.sweep_toml import load_tolerances
-
-            tolerance = load_tolerances(None)
+            raise InputError("sweep tolerance: needs the tolerances (catr_fab.io.sweep_toml.load_tolerances(None) "
+                             "reads the documented defaults)")
         check_ranges(tolerance, base)
         samples = _whole(DEFAULT_SAMPLES if samples is None else samples, "--samples", 1, MAX_POINTS)
         return Plan("tolerance", base, samples, seed, chunk, tolerance=tolerance)
@@ -356,32 +353,3 @@ def summarise(result: SweepResult) -> dict:
         "parameters": parameters,
         "files": {"csv": "sweep.csv", "json": "sweep.json", "svg": "sweep.svg"},
     }
-
-
-def write_outputs(result: SweepResult, out_dir: str | Path, svg: bool = True) -> tuple[list[Path], dict]:
-    """Write sweep.csv, sweep.json (and sweep.svg) atomically into ``out_dir``; ``(files, summary)``."""
-    from catr_fab.io.atomic import write_bytes, write_text
-    from catr_fab.io.jsonio import dumps
-
-    out = Path(out_dir)
-    summary = summarise(result)
-    files = [write_bytes(out / "sweep.csv", result.csv)]
-    if svg:
-        from catr_fab.sweep.figures import report_section
-
-        files.append(write_text(out / "sweep.svg", report_section(summary)[1]))
-    else:
-        summary["files"].pop("svg")
-    files.append(write_text(out / "sweep.json", dumps(summary)))
-    return files, summary
-
-
-def write_sweep(robot, out_dir: str | Path, samples: int | None = None, seed: int = 0,
-                tolerance: ToleranceSpec | None = None, scheduler: str | None = None,
-                svg: bool = True) -> tuple[list[Path], dict]:
-    """A tolerance sweep of ``robot`` written into ``out_dir``: ``(files, summary)`` (for the build).
-
-    ``tolerance`` defaults to the documented defaults, ``samples`` to :data:`DEFAULT_SAMPLES`.
-    """
-    result = run_plan(make_plan("tolerance", robot, samples, seed, tolerance=tolerance), scheduler)
-    return write_outputs(result, out_dir, svg=svg)

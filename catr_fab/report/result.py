@@ -1,5 +1,7 @@
 """What a build computed, as one frozen, typed value: the report renders it and computes nothing.
 
+The report owns the type of what it renders; the pipeline (above it, docs/architecture.md) fills it.
+
 The stages fill a mutable dict while they run (each sees the ones before it); once they are done,
 :meth:`BuildResult.from_results` freezes it.  Every field is plain data (JSON-like mappings and
 numpy arrays) or ``None`` when its stage did not run.
