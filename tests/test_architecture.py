@@ -42,8 +42,6 @@ LAYERS: tuple[tuple[str, ...], ...] = (
 #: move").  The test fails on any other, and on an entry here that is gone (remove it then),
 #: so the list only shrinks.
 KNOWN_AGAINST_THE_LAYERS = frozenset({
-    "catr_fab.design.model -> catr_fab.physics",              # accessors of the slit formulas
-    "catr_fab.design.model -> catr_fab.physics.slit",
     "catr_fab.physics.fe.cell -> catr_fab.fabrication.pattern",   # FE meshes the cut contour
     "catr_fab.physics.fe.stiffness -> catr_fab.fabrication.pattern",
     "catr_fab.optimise.model -> catr_fab.validation.paper",   # Table II/III for the comparison

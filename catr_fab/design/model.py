@@ -87,49 +87,49 @@ class Slits:
     theta_s: float
     table1_waivers: tuple[str, ...] = ()
 
-    # The formulas live in catr_fab.physics.slit (their one home); these are accessors.  It is
+    # The formulas live in catr_fab.design.slit_geometry (their one home); these are accessors.  It is
     # imported when first used so that loading a design (and `catr-fab --help`) needs no numpy.
     @property
     def pitch(self) -> float:
-        """Axial slit pitch ``d_s + d_g`` (mm; :func:`catr_fab.physics.slit.pitch`)."""
-        from catr_fab.physics import slit
+        """Axial slit pitch ``d_s + d_g`` (mm; :func:`catr_fab.design.slit_geometry.pitch`)."""
+        from catr_fab.design import slit_geometry
 
-        return float(slit.pitch(self.d_s, self.d_g))
+        return float(slit_geometry.pitch(self.d_s, self.d_g))
 
     @property
     def flank_run(self) -> float:
-        """Undercut run of one flank ``a = d_h / tan θ_s`` (mm; :func:`catr_fab.physics.slit.flank_run`)."""
-        from catr_fab.physics import slit
+        """Undercut run of one flank ``a = d_h / tan θ_s`` (mm; :func:`catr_fab.design.slit_geometry.flank_run`)."""
+        from catr_fab.design import slit_geometry
 
-        return float(slit.flank_run(self.d_h, self.theta_s))
+        return float(slit_geometry.flank_run(self.d_h, self.theta_s))
 
     @property
     def period(self) -> float:
-        """One dovetail period ``2 l_s - 2a`` (mm; :func:`catr_fab.physics.slit.period`)."""
-        from catr_fab.physics import slit
+        """One dovetail period ``2 l_s - 2a`` (mm; :func:`catr_fab.design.slit_geometry.period`)."""
+        from catr_fab.design import slit_geometry
 
-        return float(slit.period(self.l_s, self.d_h, self.theta_s))
+        return float(slit_geometry.period(self.l_s, self.d_h, self.theta_s))
 
     @property
     def neck(self) -> float:
-        """Tenon neck on the centreline ``l_s - 2a`` (mm; :func:`catr_fab.physics.slit.centreline_neck`)."""
-        from catr_fab.physics import slit
+        """Tenon neck on the centreline ``l_s - 2a`` (mm; :func:`catr_fab.design.slit_geometry.centreline_neck`)."""
+        from catr_fab.design import slit_geometry
 
-        return float(slit.centreline_neck(self.l_s, self.d_h, self.theta_s))
+        return float(slit_geometry.centreline_neck(self.l_s, self.d_h, self.theta_s))
 
     @property
     def material_neck(self) -> float:
-        """Neck left once the slit is cut ``l_s - 2a - d_s`` (mm; :func:`catr_fab.physics.slit.material_neck`)."""
-        from catr_fab.physics import slit
+        """Neck left once the slit is cut ``l_s - 2a - d_s`` (mm; :func:`catr_fab.design.slit_geometry.material_neck`)."""
+        from catr_fab.design import slit_geometry
 
-        return float(slit.material_neck(self.l_s, self.d_h, self.theta_s, self.d_s))
+        return float(slit_geometry.material_neck(self.l_s, self.d_h, self.theta_s, self.d_s))
 
     @property
     def web(self) -> float:
-        """Thinnest material between neighbouring slits (mm; :func:`catr_fab.physics.slit.web`)."""
-        from catr_fab.physics import slit
+        """Thinnest material between neighbouring slits (mm; :func:`catr_fab.design.slit_geometry.web`)."""
+        from catr_fab.design import slit_geometry
 
-        return float(slit.web(self.d_s, self.d_g, self.d_h))
+        return float(slit_geometry.web(self.d_s, self.d_g, self.d_h))
 
 
 @dataclass(frozen=True, slots=True)

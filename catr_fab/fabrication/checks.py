@@ -48,7 +48,7 @@ from catr_fab.fabrication.pattern import (
     slit_contour,
     wave,
 )
-from catr_fab.physics import slit
+from catr_fab.design import slit_geometry
 from catr_fab.check import Check
 
 __all__ = ["FAB_CHORD", "fabrication_checks", "measure_tube", "tube_fabrication_checks"]
@@ -320,7 +320,7 @@ def _tube_fabrication_checks_uncached(segment: Segment, which: str, min_feature:
     out.append(Check(
         "fab-spine", _lvl(sp_i < min_feature, False),
         (f"{subject}: uncut spine measured {sp_o:.6f} mm on the outer surface (β R_o = "
-         f"{float(slit.spine_arc(tube.R_o, s.beta)):.6f} mm), {sp_i:.6f} mm on the inner surface (minimum feature {min_feature:g} mm)"),
+         f"{float(slit_geometry.spine_arc(tube.R_o, s.beta)):.6f} mm), {sp_i:.6f} mm on the inner surface (minimum feature {min_feature:g} mm)"),
         subject, sp_i, min_feature, "mm"))
 
     if kerf > 0:

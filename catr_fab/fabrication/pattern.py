@@ -54,7 +54,7 @@ from shapely.geometry import Polygon
 from catr_fab import tolerances
 from catr_fab.design.model import Slits, Tube
 from catr_fab.errors import GeometryError, InputError
-from catr_fab.physics import slit
+from catr_fab.design import slit_geometry
 
 __all__ = [
     "PatternError",
@@ -93,7 +93,7 @@ class Wave:
     """Where one tube's slit wave sits on the unrolled surface, mm (docs/model.md §4.1–§4.2).
 
     Only the placement: the slit's own dimensions stay on ``slits`` (the one slit type) and its
-    formulas in :mod:`catr_fab.physics.slit`.
+    formulas in :mod:`catr_fab.design.slit_geometry`.
 
     slits : the tube's :class:`~catr_fab.design.model.Slits`.
     R_o : outer radius.  r : half slit width ``d_s/2``.
@@ -124,8 +124,8 @@ def wave(tube: Tube, length: float) -> Wave:
     s = tube.slits
     R_o = tube.R_o
     u0 = s.beta * R_o / 2.0
-    u1 = u0 + float(slit.cut_arc(R_o, s.beta))
-    residual = float(slit.coupling_residual(R_o, s.beta, s.l_s, s.d_h, s.theta_s, s.n))
+    u1 = u0 + float(slit_geometry.cut_arc(R_o, s.beta))
+    residual = float(slit_geometry.coupling_residual(R_o, s.beta, s.l_s, s.d_h, s.theta_s, s.n))
     return Wave(slits=s, R_o=R_o, r=s.d_s / 2.0, u0=u0, u1=u1, residual=residual,
                 end=s.l_s / 2.0 - residual / 2.0)
 
@@ -447,7 +447,7 @@ def region_area(tube: Tube) -> float:
     """
     s = tube.slits
     r = s.d_s / 2.0
-    cut = float(slit.cut_arc(tube.R_o, s.beta))
+    cut = float(slit_geometry.cut_arc(tube.R_o, s.beta))
     flank = s.d_h / math.sin(s.theta_s)
     # The centreline advances cut - 2r in u; its 2n flanks each run back by a, so the plateaus
     # total cut - 2r + 2n a whatever the arc residual (which sits in the end plateaus).

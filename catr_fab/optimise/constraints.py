@@ -11,6 +11,7 @@ import math
 
 from catr_fab import tolerances
 from catr_fab.design.model import Segment
+from catr_fab.design import slit_geometry
 from catr_fab.physics import slit
 
 __all__ = ["ODD_N", "pair_constraints"]
@@ -40,7 +41,7 @@ def pair_constraints(segment: Segment, form, pt, printed: bool = False) -> list[
     ``form`` : :class:`~catr_fab.optimise.model.Formulation`; ``pt`` : :class:`~catr_fab.optimise.model.PairPoint`.
 
     Independent of the vectorised search: this is what the tests and the output check.  The
-    features are the :class:`~catr_fab.design.model.Slits` accessors (:mod:`catr_fab.physics.slit`).
+    features are the :class:`~catr_fab.design.model.Slits` accessors (:mod:`catr_fab.design.slit_geometry`).
     Integrality (``N``) and oddness (``n``) are reported as ``eq`` rows.  Equalities hold to
     1e-9 relative for optimised designs; ``printed=True`` (Table III, four printed digits) uses
     the check tolerances ``COUPLING_REL``, ``PITCH_REL`` and ``CLOSURE_REL`` instead.
@@ -63,7 +64,7 @@ def pair_constraints(segment: Segment, form, pt, printed: bool = False) -> list[
         rows.append(_row(f"n-odd.{which}", p.n, p.n if p.n in ODD_N else -1, "eq"))
         rows.append(_row(f"beta-min.{which}", p.beta, 0.0, "ge", 1.0))
         rows.append(_row(f"beta-max.{which}", p.beta, form.beta_max, "le"))
-        rows.append(_row(f"coupling.{which}", p.n * p.period, float(slit.cut_arc(t.R_o, p.beta)), "eq",
+        rows.append(_row(f"coupling.{which}", p.n * p.period, float(slit_geometry.cut_arc(t.R_o, p.beta)), "eq",
                          eq_rel=rel_c))
         rows.append(_row(f"pitch.{which}", p.N * p.pitch, L, "eq", eq_rel=rel_p))
         if form.physical:
@@ -71,7 +72,7 @@ def pair_constraints(segment: Segment, form, pt, printed: bool = False) -> list[
             rows.append(_row(f"material-neck.{which}", p.material_neck, m, "ge"))
             rows.append(_row(f"end-clearance.{which}", p.neck, p.d_s, "ge"))
             rows.append(_row(f"web.{which}", p.web, m, "ge"))
-            rows.append(_row(f"spine-arc.{which}", float(slit.spine_arc(t.R_i, p.beta)), m, "ge"))
+            rows.append(_row(f"spine-arc.{which}", float(slit_geometry.spine_arc(t.R_i, p.beta)), m, "ge"))
             rows.append(_row(f"kerf.{which}", p.d_s, form.kerf, "ge"))
     lhs, rhs = slit.closure_sides(pt.outer.N, pt.outer.d_s, pt.outer.theta_s, pt.inner.N, pt.inner.d_s)
     rows.append(_row("closure", float(lhs), float(rhs), "eq", eq_rel=rel_k))

@@ -17,7 +17,7 @@ objectives (Eq. f1, f2) depend on the pair only through ``(β_o, β_i, K)``:
 outer's tenons lock after ``N_o d_s^o / cos θ_s^o``, the inner's slits close after ``N_i d_s^i``,
 and the closure makes them equal; ``K = +θ_U (d_o + d_i)`` is the push that reaches it.  The pull
 lock (``N_o d_s^o = K cos θ_s^o < K``) is smaller; it is reported, not optimised.  The slit
-formulas are :mod:`catr_fab.physics.slit`'s, on whole grids; the strain model is
+formulas are :mod:`catr_fab.design.slit_geometry`'s and :mod:`catr_fab.physics.slit`'s, on whole grids; the strain model is
 :func:`catr_fab.physics.kinetostatics.spine_strain`.  A design is a pair of
 :class:`~catr_fab.design.model.Slits` (``N`` may be a float for Table III's unrounded rows).
 
@@ -69,6 +69,7 @@ import numpy as np
 from catr_fab import tolerances
 from catr_fab.design.model import TABLE1_BOUNDS, Segment, Slits
 from catr_fab.optimise.constraints import ODD_N, pair_constraints
+from catr_fab.design import slit_geometry
 from catr_fab.physics import slit
 from catr_fab.physics.kinetostatics import bending_strain, max_angles, spine_strain
 from catr_fab.physics.sections import lateral_moment, neutral_offset, spine_fibre_distance
@@ -233,10 +234,10 @@ class TubeModel:
         self.dh = b["d_h"][0]
         self.ls_min, self.ls_max = b["l_s"]
         self.th_min, self.th_max = b["theta_s"]
-        if float(slit.flank_run(self.dh, self.th_max)) < self.ls_min:
+        if float(slit_geometry.flank_run(self.dh, self.th_max)) < self.ls_min:
             raise ValueError("the exact reduction needs d_h,min / tan θ_s,max ≥ l_s,min (Table I holds it)")
-        lo = max(b["N"][0], math.ceil(L / float(slit.pitch(self.ds_max, self.dg_max)) - 1e-9))
-        hi = min(b["N"][1], math.floor(L / float(slit.pitch(self.ds_min, self.dg_min)) + 1e-9))
+        lo = max(b["N"][0], math.ceil(L / float(slit_geometry.pitch(self.ds_max, self.dg_max)) - 1e-9))
+        hi = min(b["N"][1], math.floor(L / float(slit_geometry.pitch(self.ds_min, self.dg_min)) + 1e-9))
         self.Ns = np.arange(lo, hi + 1, dtype=float)
         self.ns = np.array(ODD_N, dtype=float)
         m = form.feature + form.margin if form.physical else 0.0
@@ -266,7 +267,7 @@ class TubeModel:
 
     def half_period(self, b, n):
         """Half a dovetail period ``h`` when ``n`` periods fill the cut arc (first coupling)."""
-        return slit.cut_arc(self.R_o, b) / (2.0 * n)
+        return slit_geometry.cut_arc(self.R_o, b) / (2.0 * n)
 
     def _grid(self, beta):
         N = self.Ns[:, None, None]
@@ -278,7 +279,7 @@ class TubeModel:
         ds_base = np.minimum(self.ds_max, LN - self.dg_min)
         if self.form.physical:
             # The web falls one-for-one with d_s at a fixed pitch: web(d_s) = web(0) - d_s ≥ m.
-            ds_base = np.minimum(ds_base, slit.web(0.0, LN, self.dh) - self.m)
+            ds_base = np.minimum(ds_base, slit_geometry.web(0.0, LN, self.dh) - self.m)
         ok_beta = (b >= self.beta_lo) & (b <= self.beta_hi)
         return N, n, b, h, ds_lo, ds_base, ok_beta
 
@@ -289,12 +290,12 @@ class TubeModel:
         clearance asks ``centreline_neck ≥ d_s`` and the material neck, which falls one-for-one
         with ``d_s``, ``material_neck(d_s) = material_neck(0) - d_s ≥ m``.
         """
-        ls = h + slit.flank_run(self.dh, theta)
+        ls = h + slit_geometry.flank_run(self.dh, theta)
         hi = ds_base
         if self.form.physical:
-            neck = slit.centreline_neck(ls, self.dh, theta)
+            neck = slit_geometry.centreline_neck(ls, self.dh, theta)
             hi = np.minimum(hi, np.minimum(neck - self.form.margin,
-                                           slit.material_neck(ls, self.dh, theta, 0.0) - self.m))
+                                           slit_geometry.material_neck(ls, self.dh, theta, 0.0) - self.m))
         ok = (ls <= self.ls_max) & (ls >= self.ls_min)
         return np.where(ok, hi, -np.inf)
 
@@ -422,7 +423,7 @@ class TubeModel:
                             th += 1e-10  # K on θ_min to the last ulp: step onto the feasible side
                         if th < self.th_min or float(self._ds_hi(hk, base, th)) < lo_k:
                             continue
-                ls = hk + float(slit.flank_run(self.dh, th))
+                ls = hk + float(slit_geometry.flank_run(self.dh, th))
                 return Slits(beta=beta, l_s=ls, d_g=self.L / Nk - ds, N=int(Nk), n=int(self.ns[j]),
                              d_s=ds, d_h=self.dh, theta_s=th)
         return None

@@ -17,6 +17,7 @@ from catr_fab.design.model import Robot, Segment, Slits
 from catr_fab.errors import InputError
 from catr_fab.optimise.model import (SLIT_FIELDS, TABLE_II, TABLE_III, TWO_PI, Formulation, PairModel, PairPoint,
                                      evaluate_point, formulation_for, slit_values, with_slits)
+from catr_fab.design import slit_geometry
 from catr_fab.physics import slit
 from catr_fab.optimise.solve import Front, Search, nondominated, pick_knee, relaxation_bound, trace_front, diagnose
 
@@ -151,12 +152,12 @@ def _paper_note(seg: Segment, pm: PairModel, front: Front) -> list[str]:
         dI = np.diff(tm.moment(grid))
         mono.append(bool(np.all(dd < 0) and np.all(dI > 0)))
     p = front.points[0]
-    arc_um = float(slit.cut_arc(seg.outer.R_o, p.outer.beta)) * 1000.0
+    arc_um = float(slit_geometry.cut_arc(seg.outer.R_o, p.outer.beta)) * 1000.0
     notes.append(
         "paper formulation: both objectives improve monotonically as β grows (checked on 2001 β in (0, 2π) "
         f"for both tubes: d decreasing, I increasing: {all(mono)}), and no printed constraint bounds β below 2π "
-        f"(l_s → d_h/tan θ_s ∈ [{float(slit.flank_run(pm.outer.dh, pm.outer.th_max)):.3f}, "
-        f"{float(slit.flank_run(pm.outer.form.bounds['d_h'][1], pm.outer.th_min)):.3f}] mm, inside Table I's "
+        f"(l_s → d_h/tan θ_s ∈ [{float(slit_geometry.flank_run(pm.outer.dh, pm.outer.th_max)):.3f}, "
+        f"{float(slit_geometry.flank_run(pm.outer.form.bounds['d_h'][1], pm.outer.th_min)):.3f}] mm, inside Table I's "
         "0.1–0.7 mm). "
         f"The optimum therefore sits at the β cap 2π - {tolerances.PAPER_BETA_MARGIN:g} rad for both tubes: the "
         f"cut arc is {arc_um:.2f} µm, d_o + d_i = {(p.d_o + p.d_i) * 1000:.3f} µm, push lock θ_U = "

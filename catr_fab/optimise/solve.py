@@ -27,7 +27,7 @@ import numpy as np
 
 from catr_fab import tolerances
 from catr_fab.optimise.model import PairModel, PairPoint
-from catr_fab.physics import slit
+from catr_fab.design import slit_geometry
 
 __all__ = ["Solution", "Front", "Search", "trace_front", "pick_knee", "relaxation_bound", "diagnose",
            "nondominated"]
@@ -259,7 +259,7 @@ def relaxation_bound(pm: PairModel, beta_o: float, beta_i: float) -> dict:
     it becomes the LP ``max L y`` s.t. ``y + z = 1``, ``t·lo ≤ y ≤ t·hi``, the ``d_g`` bounds,
     the web ``t·web = z - t d_h ≥ t m`` and ``N = L t`` within Table I.  ``hi`` is the largest
     ``d_s`` at ``θ_s,max`` (widest necks): the end clearance ``centreline_neck ≥ d_s`` and the
-    material neck ``centreline_neck - d_s ≥ m`` (:func:`catr_fab.physics.slit.material_neck`,
+    material neck ``centreline_neck - d_s ≥ m`` (:func:`catr_fab.design.slit_geometry.material_neck`,
     ``l_s - 2a - d_s``, the same function the search and the fabrication check use).  The outer
     tube's density becomes its opening travel at ``θ_s,max`` (the largest ``1/cos θ_s``), the
     inner's its closing travel.  ``K ≤ min(outer, inner, caps)``; the integer optimum is compared
@@ -276,13 +276,13 @@ def relaxation_bound(pm: PairModel, beta_o: float, beta_i: float) -> dict:
         best = -math.inf
         th = tm.th_max
         for n in tm.ns:
-            ls = float(tm.half_period(beta, n) + slit.flank_run(tm.dh, th))
+            ls = float(tm.half_period(beta, n) + slit_geometry.flank_run(tm.dh, th))
             if not (tm.ls_min <= ls <= tm.ls_max):
                 continue
             ds_hi = tm.ds_max
             if f.physical:
-                neck = float(slit.centreline_neck(ls, tm.dh, th))
-                ds_hi = min(ds_hi, neck - f.margin, float(slit.material_neck(ls, tm.dh, th, 0.0)) - tm.m)
+                neck = float(slit_geometry.centreline_neck(ls, tm.dh, th))
+                ds_hi = min(ds_hi, neck - f.margin, float(slit_geometry.material_neck(ls, tm.dh, th, 0.0)) - tm.m)
             ds_lo = max(tm.ds_min, tm.kerf)
             if ds_hi < ds_lo:
                 continue

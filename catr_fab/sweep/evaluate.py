@@ -2,7 +2,8 @@
 
 Every sample of a sweep is a complete design: for each tube ``od, id, beta, l_s, d_g, N, n, d_s,
 d_h, theta_s`` as arrays of one length.  :func:`evaluate` computes its outputs with the model's
-own vectorised functions (:mod:`catr_fab.physics.slit`, :mod:`catr_fab.physics.sections`; no
+own vectorised functions (:mod:`catr_fab.design.slit_geometry`, :mod:`catr_fab.physics.slit`,
+:mod:`catr_fab.physics.sections`; no
 formula is written here) and decides pass/fail with the **error-level** rules of the design
 (:func:`catr_fab.design.model.validate_robot` and
 :func:`catr_fab.validation.design_checks.design_checks`), applied array-wise:
@@ -30,6 +31,7 @@ import numpy as np
 
 from catr_fab import tolerances
 from catr_fab.design.model import TABLE1_BOUNDS, Robot
+from catr_fab.design import slit_geometry
 from catr_fab.physics import slit
 from catr_fab.physics.kinetostatics import bending_strain
 from catr_fab.physics.sections import bend_moment, lateral_moment, neutral_offset
@@ -208,10 +210,10 @@ def evaluate(base: Base, params: dict[str, np.ndarray], waive_table1: bool = Fal
             cols[f"{k}.strain_push"] = bending_strain(R_o, R_i, tp["beta"], theta_push, seg.length)
             cols[f"{k}.strain_pull"] = bending_strain(R_o, R_i, tp["beta"], theta_pull, seg.length)
             warns[f"spine-strain:{k}"] = bending_strain(R_o, R_i, tp["beta"], theta_check, seg.length) > tb.strain_limit
-            neck = slit.centreline_neck(tp["l_s"], tp["d_h"], tp["theta_s"])
-            web = slit.web(tp["d_s"], tp["d_g"], tp["d_h"])
-            spine = slit.spine_arc(R_i, tp["beta"])
-            cols[f"{k}.material_neck"] = slit.material_neck(tp["l_s"], tp["d_h"], tp["theta_s"], tp["d_s"])
+            neck = slit_geometry.centreline_neck(tp["l_s"], tp["d_h"], tp["theta_s"])
+            web = slit_geometry.web(tp["d_s"], tp["d_g"], tp["d_h"])
+            spine = slit_geometry.spine_arc(R_i, tp["beta"])
+            cols[f"{k}.material_neck"] = slit_geometry.material_neck(tp["l_s"], tp["d_h"], tp["theta_s"], tp["d_s"])
             cols[f"{k}.web"] = web
             cols[f"{k}.spine"] = spine
             errors[f"tenon-neck:{k}"] = neck <= 0
@@ -219,10 +221,10 @@ def evaluate(base: Base, params: dict[str, np.ndarray], waive_table1: bool = Fal
             errors[f"web:{k}"] = web <= 0
             warns[f"web:{k}"] = (web > 0) & (web < base.min_feature)
             errors[f"spine-width:{k}"] = spine < base.min_feature
-            have = slit.cut_arc(R_o, tp["beta"])
-            res = slit.coupling_residual(R_o, tp["beta"], tp["l_s"], tp["d_h"], tp["theta_s"], tp["n"])
+            have = slit_geometry.cut_arc(R_o, tp["beta"])
+            res = slit_geometry.coupling_residual(R_o, tp["beta"], tp["l_s"], tp["d_h"], tp["theta_s"], tp["n"])
             warns[f"coupling-residual:{k}"] = np.abs(res / have) > tolerances.COUPLING_REL
-            res = slit.pitch_residual(tp["N"], tp["d_s"], tp["d_g"], seg.length)
+            res = slit_geometry.pitch_residual(tp["N"], tp["d_s"], tp["d_g"], seg.length)
             warns[f"pitch-residual:{k}"] = np.abs(res / seg.length) > tolerances.PITCH_REL
             waivers = tuple(TABLE1_BOUNDS) if waive_table1 else tb.waivers
             err, warn = _table1(tp, waivers)

@@ -20,9 +20,9 @@ A tolerance sample is the design as it comes off the laser.  Per tube, five para
 
 The pattern is programmed in angle (rotary axis ``A``) and axial position, so what follows on
 the tube is derived, not drawn: the circumferential features scale with the cut arc,
-``s = (2π - β') R_o' / ((2π - β) R_o)`` (:func:`catr_fab.physics.slit.cut_arc`), so the ``n``
+``s = (2π - β') R_o' / ((2π - β) R_o)`` (:func:`catr_fab.design.slit_geometry.cut_arc`), so the ``n``
 periods still fill the cut region; the plateau is ``l_s' = s l_s``, the flank's run
-``a' = s a`` (``a`` from :func:`catr_fab.physics.slit.flank_run`) and its angle follows from run
+``a' = s a`` (``a`` from :func:`catr_fab.design.slit_geometry.flank_run`) and its angle follows from run
 and rise, ``θ_s' = atan(d_h' / a')``.  ``N`` and ``n`` are what the program cuts.
 
 Distributions (``width`` is always a half-width in the parameter's unit, ``bias`` a
@@ -49,7 +49,7 @@ import numpy as np
 
 from catr_fab.design import limits
 from catr_fab.errors import InputError
-from catr_fab.physics import slit
+from catr_fab.design import slit_geometry
 from catr_fab.sweep.evaluate import Base, nominal_params
 
 __all__ = [
@@ -195,8 +195,8 @@ def as_cut(spec: ToleranceSpec, base: Base, dev: dict[tuple[str, str], np.ndarra
         od = v["od"] + dev[(k, "od")]
         wall = (v["od"] - v["id"]) / 2.0 + dev[(k, "wall")]
         beta = v["beta"] + dev[(k, "beta")]
-        scale = slit.cut_arc(od / 2.0, beta) / slit.cut_arc(v["od"] / 2.0, v["beta"])
-        run = scale * slit.flank_run(v["d_h"], v["theta_s"])
+        scale = slit_geometry.cut_arc(od / 2.0, beta) / slit_geometry.cut_arc(v["od"] / 2.0, v["beta"])
+        run = scale * slit_geometry.flank_run(v["d_h"], v["theta_s"])
         d_h = v["d_h"] + dev[(k, "d_h")]
         d_s = v["d_s"] + dev[(k, "kerf")]
         params[f"{k}.od"] = od
@@ -206,7 +206,7 @@ def as_cut(spec: ToleranceSpec, base: Base, dev: dict[tuple[str, str], np.ndarra
         params[f"{k}.d_h"] = d_h
         params[f"{k}.theta_s"] = np.arctan2(d_h, run)       # the inverse of flank_run: run = d_h / tan θ_s
         params[f"{k}.d_s"] = d_s
-        params[f"{k}.d_g"] = slit.pitch(v["d_s"], v["d_g"]) - d_s
+        params[f"{k}.d_g"] = slit_geometry.pitch(v["d_s"], v["d_g"]) - d_s
         values = {"od": od, "wall": wall, "kerf": spec.kerf_nominal + dev[(k, "kerf")], "beta": beta, "d_h": d_h}
         for p in PARAMETERS:
             if spec.tol(k, p).varies:
@@ -264,7 +264,7 @@ def check_ranges(spec: ToleranceSpec, base: Base) -> None:
         if d_s + ext["kerf"][0] < lo_min:
             refuse("kerf", f"the slit width d_s = {d_s:g} mm + (kerf - kerf_nominal)", d_s + ext["kerf"][0],
                    f"below {lo_min:g} mm")
-        pitch = float(slit.pitch(d_s, t.value("d_g")))
+        pitch = float(slit_geometry.pitch(d_s, t.value("d_g")))
         if pitch - (d_s + ext["kerf"][1]) < lo_min:
             refuse("kerf", f"the gap d_g = pitch {pitch:g} mm - d_s", pitch - (d_s + ext["kerf"][1]),
                    f"below {lo_min:g} mm")

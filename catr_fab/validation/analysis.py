@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import asdict
 
+from catr_fab.design import slit_geometry
 from catr_fab.physics import slit
 from catr_fab.validation.design_checks import design_checks
 from catr_fab.validation.paper import TABLE3, TUBES_OD_ID_MM
@@ -47,9 +48,9 @@ def coupling_residuals(R_o: float, L: float, beta: float, l_s: float, d_g: float
     ``N (d_s + d_g) - L`` (mm) and both relative to their right-hand sides.  ``N`` may be the
     paper's unrounded value.
     """
-    coupling = float(slit.coupling_residual(R_o, beta, l_s, d_h, theta_s, n))
-    pitch = float(slit.pitch_residual(N, d_s, d_g, L))
-    return {"coupling": coupling, "coupling_rel": coupling / float(slit.cut_arc(R_o, beta)),
+    coupling = float(slit_geometry.coupling_residual(R_o, beta, l_s, d_h, theta_s, n))
+    pitch = float(slit_geometry.pitch_residual(N, d_s, d_g, L))
+    return {"coupling": coupling, "coupling_rel": coupling / float(slit_geometry.cut_arc(R_o, beta)),
             "pitch": pitch, "pitch_rel": pitch / L}
 
 

@@ -12,6 +12,7 @@ import math
 from catr_fab import tolerances
 from catr_fab.check import Check
 from catr_fab.design.model import Robot, Segment, Tube, table1_violations
+from catr_fab.design import slit_geometry
 from catr_fab.physics import slit
 from catr_fab.physics.kinetostatics import max_angles, offsets, spine_strain
 
@@ -27,8 +28,8 @@ def _tube_checks(seg: Segment, which: str, tube: Tube, min_feature: float) -> li
     subject = f"{seg.name}.{which}"
     out: list[Check] = []
 
-    have = float(slit.cut_arc(tube.R_o, s.beta))
-    res = float(slit.coupling_residual(tube.R_o, s.beta, s.l_s, s.d_h, s.theta_s, s.n))
+    have = float(slit_geometry.cut_arc(tube.R_o, s.beta))
+    res = float(slit_geometry.coupling_residual(tube.R_o, s.beta, s.l_s, s.d_h, s.theta_s, s.n))
     rel = res / have
     out.append(Check(
         "coupling-residual", _level(abs(rel) > tolerances.COUPLING_REL), subject=subject,
@@ -37,7 +38,7 @@ def _tube_checks(seg: Segment, which: str, tube: Tube, min_feature: float) -> li
                  "— Eq. coupling, 1st line"),
         value=res, limit=tolerances.COUPLING_REL * have, unit="mm"))
 
-    res = float(slit.pitch_residual(s.N, s.d_s, s.d_g, seg.length))
+    res = float(slit_geometry.pitch_residual(s.N, s.d_s, s.d_g, seg.length))
     rel = res / seg.length
     out.append(Check(
         "pitch-residual", _level(abs(rel) > tolerances.PITCH_REL), subject=subject,
@@ -64,7 +65,7 @@ def _tube_checks(seg: Segment, which: str, tube: Tube, min_feature: float) -> li
                  + ("≤ 0: neighbouring slits overlap" if web <= 0 else f"(minimum feature {min_feature:g} mm)")),
         value=web, limit=min_feature, unit="mm"))
 
-    spine = float(slit.spine_arc(tube.R_i, s.beta))
+    spine = float(slit_geometry.spine_arc(tube.R_i, s.beta))
     out.append(Check(
         "spine-width", _level(spine < min_feature, "error"), subject=subject,
         message=f"{subject}: spine arc β R_i = {spine:.4f} mm (minimum feature {min_feature:g} mm)",
