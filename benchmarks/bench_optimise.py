@@ -14,9 +14,10 @@ import numpy as np
 
 from catr_fab.design.model import TABLE1_BOUNDS
 from catr_fab.io.design_toml import load_design
-from catr_fab.optimise import PairModel, formulation_for, optimise_robot, trace_front
+from catr_fab.optimise import PairModel, formulation_for, trace_front
 from catr_fab.optimise.run import with_material
 from catr_fab.physics.sections import lateral_moment, neutral_offset, spine_fibre_distance
+from catr_fab.validation.optimise import optimise_checked
 
 TWO_PI = 2 * math.pi
 
@@ -113,7 +114,7 @@ def main():
         dt, front = best_of(lambda: trace_front(PairModel(seg, form)))
         rows.append((f"{seg.name} / any / paper", len(front.points), front.solves, dt, "degenerate (one point)"))
     t = time.perf_counter()
-    optimise_robot(with_material(paper, "NiTi"), "physical")
+    optimise_checked(with_material(paper, "NiTi"), "physical")
     e2e = time.perf_counter() - t
     print(f"load average: {open('/proc/loadavg').read().split()[0]}")
     print("| pair / material / formulation | front points | ε-solves | trace wall (s) | trace CPU (s) | NSGA-II cross-check |")

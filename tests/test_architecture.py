@@ -44,8 +44,6 @@ LAYERS: tuple[tuple[str, ...], ...] = (
 KNOWN_AGAINST_THE_LAYERS = frozenset({
     "catr_fab.physics.fe.cell -> catr_fab.fabrication.pattern",   # FE meshes the cut contour
     "catr_fab.physics.fe.stiffness -> catr_fab.fabrication.pattern",
-    "catr_fab.optimise.model -> catr_fab.validation.paper",   # Table II/III for the comparison
-    "catr_fab.optimise.run -> catr_fab.validation.analysis",  # the summary's analyse
 })
 
 #: Who may read the paper's published numbers (they are data to compare with, not inputs).

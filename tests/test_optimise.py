@@ -19,7 +19,8 @@ from catr_fab.design.model import MATERIALS, TABLE1_BOUNDS, Slits
 from catr_fab.errors import InputError
 from catr_fab.io.design_toml import dumps_design, loads_design
 from catr_fab.optimise import Pick, PairModel, formulation_for, optimise_robot, pick_knee, relaxation_bound, trace_front
-from catr_fab.optimise.model import TABLE_III, evaluate_point
+from catr_fab.validation.optimise import TABLE_III, optimise_checked
+from catr_fab.optimise.model import evaluate_point
 from catr_fab.optimise.run import _segment_with, with_material
 from catr_fab.fabrication.sheet import cut_sheet
 
@@ -39,11 +40,21 @@ def spring(paper_robot):
 @pytest.fixture(scope="module")
 def results(paper_robot, nitinol, spring):
     return {
-        "paper": optimise_robot(paper_robot, "paper"),
-        "NiTi": optimise_robot(nitinol, "physical"),
-        "SS304-spring": optimise_robot(spring, "physical"),
-        "SS304": optimise_robot(paper_robot, "physical"),     # the design's own: hard-drawn 304
+        "paper": optimise_checked(paper_robot, "paper"),
+        "NiTi": optimise_checked(nitinol, "physical"),
+        "SS304-spring": optimise_checked(spring, "physical"),
+        "SS304": optimise_checked(paper_robot, "physical"),     # the design's own: hard-drawn 304
     }
+
+
+def test_the_plain_optimiser_reads_no_paper_and_checks_nothing(paper_robot, results):
+    """optimise_robot takes its reference designs and its check as arguments; without them the
+    fronts and the chosen designs are the same, with no Table III rows and no checks."""
+    plain = optimise_robot(paper_robot, "physical", relaxation=False)
+    checked = results["SS304"]
+    assert plain.summary["checks"] is None and all(r.table_iii == [] for r in plain.segments)
+    assert [r.chosen.f1 for r in plain.segments] == [r.chosen.f1 for r in checked.segments]
+    assert checked.summary["checks"] is not None and all(len(r.table_iii) == 2 for r in checked.segments)
 
 
 # ------------------------------------------------------------------ closed forms the model uses
@@ -132,7 +143,7 @@ def test_table_iii_objectives_closed_form(paper_robot):
 
 def test_annealed_ss304_is_infeasible_and_says_why(paper_robot):
     with pytest.raises(InputError) as exc:
-        optimise_robot(paper_robot, "physical", material="SS304-annealed")
+        optimise_checked(paper_robot, "physical", material="SS304-annealed")
     msg = str(exc.value)
     assert "SS304-annealed" in msg and "strain" in msg and "0.11%" in msg and "\n" not in msg
     assert "--material" in msg  # what to do about it
@@ -186,7 +197,7 @@ def test_chosen_design_cuts(results, material):
 
 
 def test_pick_by_angle(nitinol, results):
-    res = optimise_robot(nitinol, "physical", pick=Pick("angle", 175.0))
+    res = optimise_checked(nitinol, "physical", pick=Pick("angle", 175.0))
     for r, ref in zip(res.segments, results["NiTi"].segments):
         assert math.degrees(r.chosen.theta_up) >= 175.0 - 1e-9
         # No traced design with θ_up ≥ 175° is stiffer (smaller f2) than the pick.
@@ -394,8 +405,8 @@ def test_custom_material_from_the_design_file_and_theta_cap(paper_toml_text):
     text = paper_toml_text + '\n[materials.SS304-cert]\nE = 193000.0\nstrain_limit = 0.008\n'
     robot = loads_design(text)
     with pytest.raises(InputError, match="θ_up cap 60.0°"):
-        optimise_robot(robot, "physical", material="SS304-cert", theta_max=60.0)
-    res = optimise_robot(robot, "physical", material="SS304-cert", theta_max=150.0)
+        optimise_checked(robot, "physical", material="SS304-cert", theta_max=60.0)
+    res = optimise_checked(robot, "physical", material="SS304-cert", theta_max=150.0)
     back = loads_design(dumps_design(res.robot))
     for seg, which, tube in back.tubes():
         assert tube.material.name == "SS304-cert" and tube.material.strain_limit == 0.008
@@ -407,7 +418,7 @@ def test_custom_material_from_the_design_file_and_theta_cap(paper_toml_text):
 
 
 def test_pick_by_eps_is_the_stage_two_solution(nitinol, results):
-    res = optimise_robot(nitinol, "physical", pick=Pick("eps", 1.05))
+    res = optimise_checked(nitinol, "physical", pick=Pick("eps", 1.05))
     for r in res.segments:
         c = r.chosen
         assert c.f2 <= 1.05 * r.front.f2m * (1 + 1e-9)
@@ -471,7 +482,7 @@ def test_stroke_cap_is_the_push_stroke(nitinol):
     short_push = dataclasses.replace(nitinol, segments=tuple(
         dataclasses.replace(s, stroke=(-2.5, 1.0)) for s in nitinol.segments))
     with pytest.raises(InputError, match=r"push stroke"):
-        optimise_robot(short_push, "physical", relaxation=False)
+        optimise_checked(short_push, "physical", relaxation=False)
 
 
 def test_paper_material_is_hard_drawn_and_feasible(results):

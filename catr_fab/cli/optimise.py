@@ -12,7 +12,8 @@ __all__ = ["register", "cmd_optimise"]
 def cmd_optimise(args) -> int:
     """Trace the slit-design front of every segment and write the chosen design (docs/model.md §5, §8)."""
     from catr_fab.io.optimise_files import write_optimise_outputs
-    from catr_fab.optimise import optimise_robot, parse_pick
+    from catr_fab.optimise import parse_pick
+    from catr_fab.validation.optimise import optimise_checked
 
     robot = load(args)
     pick = parse_pick(args.pick)
@@ -21,9 +22,9 @@ def cmd_optimise(args) -> int:
         def progress(k, done, total):
             bar.update(k, done, total, f"{robot.segments[k].name}: tracing the front")
 
-        result = optimise_robot(robot, args.formulation, pick=pick, material=args.material,
-                                kerf=args.kerf, max_points=args.points, theta_max=args.theta_max,
-                                progress=progress if bar is not None else None)
+        result = optimise_checked(robot, args.formulation, pick=pick, material=args.material,
+                                  kerf=args.kerf, max_points=args.points, theta_max=args.theta_max,
+                                  progress=progress if bar is not None else None)
     from catr_fab.report.front import front_files
 
     files, summary = write_optimise_outputs(result, out, front_files(result))

@@ -73,7 +73,6 @@ from catr_fab.design import slit_geometry
 from catr_fab.physics import slit
 from catr_fab.physics.kinetostatics import bending_strain, max_angles, spine_strain
 from catr_fab.physics.sections import lateral_moment, neutral_offset, spine_fibre_distance
-from catr_fab.validation.paper import TABLE3 as _PAPER_TABLE3, TUBES_OD_ID_MM as _PAPER_TUBES
 
 __all__ = [
     "FORMULATIONS",
@@ -88,8 +87,6 @@ __all__ = [
     "with_slits",
     "evaluate_point",
     "pair_constraints",
-    "TABLE_II",
-    "TABLE_III",
 ]
 
 TWO_PI = 2.0 * math.pi
@@ -97,15 +94,6 @@ FORMULATIONS = ("paper", "physical")
 
 #: The optimiser's variables of one tube, in the order of the CSV and the summary.
 SLIT_FIELDS = ("beta", "l_s", "d_g", "N", "n", "d_s", "d_h", "theta_s")
-
-#: Radii (R_o, R_i) of the paper's tubes, Table II read as OD/ID per tube (docs/model.md §1), mm
-#: (from :mod:`catr_fab.validation.paper`, which holds the published numbers once).
-TABLE_II = {seg: {w: (_PAPER_TUBES[(seg, w)][0] / 2.0, _PAPER_TUBES[(seg, w)][1] / 2.0) for w in ("outer", "inner")}
-            for seg in ("proximal", "distal")}
-
-#: Table III of the paper as printed (N unrounded; θ_s in rad).
-TABLE_III = {seg: {w: dict(_PAPER_TABLE3[(seg, w)]) for w in ("outer", "inner")} for seg in ("proximal", "distal")}
-
 
 def slit_values(s: Slits) -> dict:
     """The optimiser's variables of one tube as a dict (keys :data:`SLIT_FIELDS`)."""

@@ -12,17 +12,16 @@ import math
 import numpy as np
 
 from catr_fab import tolerances
-from catr_fab.validation.analysis import analyse
-from catr_fab.design.model import Robot, Segment, Slits
+from catr_fab.design.model import Robot, Segment
 from catr_fab.errors import InputError
-from catr_fab.optimise.model import (SLIT_FIELDS, TABLE_II, TABLE_III, TWO_PI, Formulation, PairModel, PairPoint,
+from catr_fab.optimise.model import (SLIT_FIELDS, TWO_PI, Formulation, PairModel, PairPoint,
                                      evaluate_point, formulation_for, slit_values, with_slits)
 from catr_fab.design import slit_geometry
 from catr_fab.physics import slit
 from catr_fab.optimise.solve import Front, Search, nondominated, pick_knee, relaxation_bound, trace_front, diagnose
 
 __all__ = ["DEFAULT_KERF", "Pick", "parse_pick", "SegmentResult", "OptimiseResult", "optimise_robot",
-           "csv_rows", "CSV_COLUMNS", "table_iii_points", "with_material"]
+           "csv_rows", "CSV_COLUMNS", "reference_points", "with_material"]
 
 #: Default laser kerf (mm): ``MIN_FEATURE`` is "about twice a fibre laser's kerf on thin wall"
 #: (tolerances), so half of it.  Table I's ``d_s ≥ 0.03 mm`` keeps it from binding.
@@ -109,27 +108,15 @@ def _segment_with(seg: Segment, pt: PairPoint) -> Segment:
     return with_slits(seg, pt.outer, pt.inner)
 
 
-def table_iii_points(seg: Segment, form: Formulation) -> list[tuple[str, PairPoint]]:
-    """Table III of the paper under the same model, N as printed and rounded (docs/model.md §4.4).
+def reference_points(seg: Segment, form: Formulation, reference) -> list[tuple[str, PairPoint]]:
+    """Reference designs of ``seg`` (e.g. the paper's Table III) under the same model.
 
-    Only for a segment named like a paper segment whose tubes are the Table II tubes.
+    reference : ``callable(segment) -> [(label, outer Slits, inner Slits), ...]`` (empty when it
+    has none for this segment), or ``None``.  Each is evaluated as printed (``N`` may be a float).
     """
-    ref = TABLE_III.get(seg.name)
-    radii = TABLE_II.get(seg.name)
-    if ref is None or any(abs(seg.tube(w).R_o - radii[w][0]) > 1e-9 or abs(seg.tube(w).R_i - radii[w][1]) > 1e-9
-                          for w in ("outer", "inner")):
+    if reference is None:
         return []
-    out = []
-    for label, rounded in (("Table III (N as printed)", False), ("Table III (N rounded, d_g = L/N - d_s)", True)):
-        ps = []
-        for w in ("outer", "inner"):
-            d = dict(ref[w])
-            if rounded:
-                d["N"] = int(round(d["N"]))
-                d["d_g"] = seg.length / d["N"] - d["d_s"]
-            ps.append(Slits(**d))
-        out.append((label, evaluate_point(seg, form, ps[0], ps[1], printed=True)))
-    return out
+    return [(label, evaluate_point(seg, form, o, i, printed=True)) for label, o, i in reference(seg)]
 
 
 def _dominating(points: list[PairPoint], f1: float, f2: float, rel: float = 1e-3):
@@ -197,7 +184,7 @@ def _point_summary(seg: Segment, pt: PairPoint) -> dict:
 def optimise_robot(robot: Robot, formulation: str = "physical", pick: Pick | None = None,
                    material: str | None = None, kerf: float = DEFAULT_KERF, min_points: int = 25,
                    max_points: int = 120, theta_max: float | None = None, progress=None,
-                   relaxation: bool = True) -> OptimiseResult:
+                   relaxation: bool = True, reference=None, check=None) -> OptimiseResult:
     """Trace the front of every segment and build the chosen design (paper Sec. III; docs/model.md §5).
 
     Parameters
@@ -212,6 +199,11 @@ def optimise_robot(robot: Robot, formulation: str = "physical", pick: Pick | Non
     relaxation : compute the continuous-``N`` cvxpy bound of the chosen point (the cvxpy import
         alone costs ~1 s; the build skips it).
     progress : ``callable(segment_index, done, total)``.
+    reference : reference designs to place beside each front (:func:`reference_points`); the
+        paper's Table III is :func:`catr_fab.validation.optimise.paper_reference`.
+    check : ``callable(robot) -> {"checks": [...]}`` run on the designed robot for the summary's
+        ``checks`` (``analyse``; :func:`catr_fab.validation.optimise.optimise_checked` passes both);
+        ``None``: ``checks`` is ``None``.
 
     Raises
     ------
@@ -277,7 +269,7 @@ def optimise_robot(robot: Robot, formulation: str = "physical", pick: Pick | Non
         rel = (relaxation_bound(pm, chosen.outer.beta, chosen.inner.beta) if relaxation else
                {"skipped": "relaxation bound not computed (optimise_robot(relaxation=False), as in the build)"})
         t3 = []
-        for label, tp in table_iii_points(seg, form):
+        for label, tp in reference_points(seg, form, reference):
             dom = _dominating(points, tp.f1, tp.f2)
             entry = {"label": label, **_point_summary(seg, tp), "dominated_by": dom}
             if dom is not None:
@@ -292,15 +284,15 @@ def optimise_robot(robot: Robot, formulation: str = "physical", pick: Pick | Non
     suffix = "paper-optimum" if formulation == "paper" else "optimised"
     name = robot.name if robot.name.endswith(suffix) else f"{robot.name}-{suffix}"
     new = Robot(name=name, segments=tuple(new_segments), rules=robot.rules, materials=robot.materials)
-    summary = _summary(robot, new, formulation, pick, kerf, results)
+    summary = _summary(robot, new, formulation, pick, kerf, results, check)
     summary["theta_max_deg"] = theta_max
     return OptimiseResult(new, formulation, pick, results, summary)
 
 
-def _summary(robot: Robot, new: Robot, formulation: str, pick: Pick, kerf: float, results) -> dict:
-    report = analyse(new)
-    errors = [c for c in report["checks"] if c["level"] == "error"]
-    warnings = [c for c in report["checks"] if c["level"] == "warning"]
+def _summary(robot: Robot, new: Robot, formulation: str, pick: Pick, kerf: float, results, check) -> dict:
+    report = check(new) if check is not None else None
+    errors = [] if report is None else [c for c in report["checks"] if c["level"] == "error"]
+    warnings = [] if report is None else [c for c in report["checks"] if c["level"] == "warning"]
     segs = []
     for seg, r in zip(robot.segments, results):
         f = r.front
@@ -340,7 +332,8 @@ def _summary(robot: Robot, new: Robot, formulation: str, pick: Pick, kerf: float
         "kerf": kerf,
         "min_feature": robot.rules.min_feature,
         "segments": segs,
-        "checks": {"errors": [c["message"] for c in errors], "warnings": [c["message"] for c in warnings]},
+        "checks": None if report is None else {"errors": [c["message"] for c in errors],
+                                               "warnings": [c["message"] for c in warnings]},
         "notes": notes,
     }
 

@@ -266,18 +266,18 @@ def stage_optimise(ctx: BuildContext) -> list[Path]:
     """
     from catr_fab.errors import InputError
     from catr_fab.io.optimise_files import write_optimise_outputs
-    from catr_fab.optimise import optimise_robot
+    from catr_fab.validation.optimise import optimise_checked
 
     infeasible = None
     material = None
     try:
-        result = optimise_robot(ctx.robot, "physical", relaxation=False, **BUILD_FRONT)
+        result = optimise_checked(ctx.robot, "physical", relaxation=False, **BUILD_FRONT)
     except InputError as exc:
         infeasible = str(exc)
         result = None
         for material in OPTIMISE_FALLBACK_MATERIALS:
             try:
-                result = optimise_robot(ctx.robot, "physical", material=material, relaxation=False, **BUILD_FRONT)
+                result = optimise_checked(ctx.robot, "physical", material=material, relaxation=False, **BUILD_FRONT)
                 break
             except InputError:
                 continue
