@@ -1,4 +1,5 @@
-"""The package's shape: no import cycles, layers that point one way, no borrowed private names.
+"""The package's shape: no import cycles, declared layers that point one way (docs/architecture.md),
+no borrowed private names.
 
 Read from the source with ``ast`` (every import, including those inside functions), so the
 test sees the dependencies a lazy import hides from ``sys.modules``.
@@ -12,12 +13,6 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "catr_fab"
 
-#: Layers of the core, lowest first; a module may import its own layer and the ones before it.
-#: ``io``, ``report``, ``pipeline`` and ``cli`` are the edge: nothing in the core imports them.
-CORE = ("errors", "tolerances", "physics", "design", "fabrication", "mesh", "kinematics", "optimise",
-        "validation")
-EDGE = ("io", "report", "pipeline", "cli")
-
 MAX_LINES = 620  # "about 600": a file past this wants splitting by concept
 
 #: The declared order of the packages (docs/architecture.md), lowest first: a module may import
@@ -28,7 +23,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("design",),                           # the design model, loaded and validated
     ("physics",),                          # formulas on the design: sections, slits, statics
     ("fabrication",),                      # the cut pattern and its plan, from the design
-    ("mesh", "kinematics", "optimise"),    # meshes and solids of the cut, FK/IK, slit optimiser
+    ("physics.fe", "mesh", "kinematics", "optimise"),  # FE and meshes of the cut, FK/IK, optimiser
     ("validation",),                       # checks, paper comparisons, bench expectations
     ("sweep",),                            # tolerance and design sweeps over the model
     ("io",),                               # formats: objects to bytes and back
@@ -37,14 +32,6 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("cli",),                              # the command line
     ("__init__",),                         # the package root re-exports the public API
 )
-
-#: Imports against :data:`LAYERS` that are still to be moved (docs/architecture.md "Still to
-#: move").  The test fails on any other, and on an entry here that is gone (remove it then),
-#: so the list only shrinks.
-KNOWN_AGAINST_THE_LAYERS = frozenset({
-    "catr_fab.physics.fe.cell -> catr_fab.fabrication.pattern",   # FE meshes the cut contour
-    "catr_fab.physics.fe.stiffness -> catr_fab.fabrication.pattern",
-})
 
 #: Who may read the paper's published numbers (they are data to compare with, not inputs).
 PAPER_READERS = ("validation", "report", "pipeline", "cli")
@@ -112,12 +99,22 @@ def _layered_edges() -> list[tuple[str, str]]:
     return sorted(edges)
 
 
+#: Sub-packages that are a layer of their own (above their parent package's other modules).
+LAYER_UNITS = ("physics.fe",)
+
+
+def _unit(module: str) -> str:
+    """The unit of :data:`LAYERS` a module belongs to: its package, or a :data:`LAYER_UNITS` entry."""
+    rest = module.removeprefix("catr_fab.")
+    return next((u for u in LAYER_UNITS if rest == u or rest.startswith(u + ".")), _concern(module))
+
+
 def against_the_layers(edges, layers=LAYERS) -> list[str]:
-    """The edges ``a -> b`` whose package ``b`` is not below (or the same as) ``a``'s in ``layers``."""
+    """The edges ``a -> b`` whose unit ``b`` is not below (or the same as) ``a``'s in ``layers``."""
     rank = {c: i for i, layer in enumerate(layers) for c in layer}
     bad = []
     for a, b in edges:
-        ca, cb = _concern(a), _concern(b)
+        ca, cb = _unit(a), _unit(b)
         unknown = [c for c in (ca, cb) if c not in rank]
         assert not unknown, f"package(s) {unknown} are not in LAYERS: give them a layer (and docs/architecture.md a paragraph)"
         if ca != cb and rank[cb] >= rank[ca]:
@@ -152,22 +149,6 @@ def test_no_import_cycle():
             visit(m)
     assert len(graph) > 50 and all(state.get(m) == 2 for m in graph)   # every module was walked
     assert cycles == [], "import cycles:\n" + "\n".join(cycles)
-
-
-def test_core_never_imports_the_edge():
-    bad = []
-    for m, deps in _graph().items():
-        c = _concern(m)
-        if c in CORE:
-            bad += [f"{m} -> {d}" for d in deps if _concern(d) in EDGE]
-    assert not bad, "the pure core imports I/O, report, pipeline or CLI:\n" + "\n".join(sorted(bad))
-
-
-def test_io_only_reads_and_writes():
-    """``io`` modules may call the core to serialise it, but never the report or the pipeline."""
-    bad = [f"{m} -> {d}" for m, deps in _graph().items() if _concern(m) == "io"
-           for d in deps if _concern(d) in ("report", "pipeline", "cli")]
-    assert not bad, "\n".join(sorted(bad))
 
 
 def test_optimiser_draws_nothing():
@@ -208,24 +189,36 @@ def test_the_repository_refers_to_nothing_outside_it():
     assert not hits, f"{len(hits)} references to files outside the repository, e.g.\n" + "\n".join(hits[:10])
 
 
+def test_the_code_and_docs_cite_no_tracker_issue():
+    """A clone has no issue tracker: code, docs and README cite a docs/ section instead."""
+    import re
+
+    root = PACKAGE.parent
+    files = [*PACKAGE.rglob("*.py"), *PACKAGE.rglob("*.j2"), root / "README.md", *(root / "docs").rglob("*.md")]
+    pattern = re.compile(r"\bissues? ?#?\d+", re.I)
+    hits = [f"{f.relative_to(root)}:{i}: {line.strip()[:80]}" for f in files
+            for i, line in enumerate(f.read_text("utf-8").splitlines(), 1) if pattern.search(line)]
+    assert not hits, "\n".join(hits[:10])
+
+
 def test_imports_follow_the_declared_layers():
-    bad = set(against_the_layers(_layered_edges()))
-    new = sorted(bad - KNOWN_AGAINST_THE_LAYERS)
-    gone = sorted(KNOWN_AGAINST_THE_LAYERS - bad)
-    assert not new, "imports against the layers (tests/test_architecture.py LAYERS):\n" + "\n".join(new)
-    assert not gone, "moved, so remove from KNOWN_AGAINST_THE_LAYERS:\n" + "\n".join(gone)
+    bad = against_the_layers(_layered_edges())
+    assert not bad, "imports against the layers (tests/test_architecture.py LAYERS):\n" + "\n".join(bad)
 
 
 def test_the_layer_check_fails_on_a_wrong_import():
     """Shown on edges made up for the purpose: physics reading validation, fabrication reading
     mesh (siblings of a layer do not import each other unless ordered), io reading the pipeline."""
     wrong = [("catr_fab.physics.statics", "catr_fab.validation.paper"),
+             ("catr_fab.physics.sections", "catr_fab.fabrication.pattern"),
+             ("catr_fab.physics.sections", "catr_fab.physics.fe.cell"),
              ("catr_fab.kinematics.fk", "catr_fab.mesh.build"),
              ("catr_fab.io.dxf", "catr_fab.pipeline.stages")]
     right = [("catr_fab.validation.paper", "catr_fab.physics.statics"),
              ("catr_fab.mesh.build", "catr_fab.fabrication.pattern"),
              ("catr_fab.pipeline.stages", "catr_fab.io.dxf"),
-             ("catr_fab.physics.fe.cell", "catr_fab.physics.sections")]
+             ("catr_fab.physics.fe.cell", "catr_fab.physics.sections"),
+             ("catr_fab.physics.fe.cell", "catr_fab.fabrication.pattern")]
     assert against_the_layers(wrong) == [f"{a} -> {b}" for a, b in wrong]
     assert against_the_layers(right) == []
 
@@ -233,7 +226,7 @@ def test_the_layer_check_fails_on_a_wrong_import():
 def test_the_published_numbers_are_read_by_validation_and_the_report_only():
     bad = [f"{a} -> {b}" for a, b in _layered_edges()
            if b == "catr_fab.validation.paper" and _concern(a) not in PAPER_READERS]
-    assert set(bad) <= KNOWN_AGAINST_THE_LAYERS, "\n".join(sorted(set(bad) - KNOWN_AGAINST_THE_LAYERS))
+    assert not bad, "\n".join(bad)
 
 
 def test_every_package_has_its_paragraph_in_docs_architecture():
@@ -246,11 +239,5 @@ def test_every_package_has_its_paragraph_in_docs_architecture():
     modules = {p.stem for p in PACKAGE.glob("*.py") if p.stem != "__init__"}
     assert packages | modules == described, (f"no paragraph: {sorted((packages | modules) - described)}; "
                                              f"no such package: {sorted(described - (packages | modules))}")
-    layered = {c for layer in LAYERS for c in layer} - {"__init__"}
+    layered = {c for layer in LAYERS for c in layer} - {"__init__", *LAYER_UNITS}
     assert layered == packages | modules, sorted(layered ^ (packages | modules))
-    # the known exceptions are the ones the page lists under "Still to move"
-    still = doc[doc.index("## Still to move"):]
-    for edge in KNOWN_AGAINST_THE_LAYERS:
-        a, b = (m.removeprefix("catr_fab.") for m in edge.split(" -> "))
-        assert a.rsplit(".", 1)[0] in still or a in still, edge
-
