@@ -47,7 +47,8 @@ import numpy as np
 
 from catr_fab import tolerances
 from catr_fab.design.model import Segment
-from catr_fab.fabrication.pattern import (PatternError, flatten, sagitta_step, slit_centreline, slit_contour,
+from catr_fab.fabrication.arcs import sagitta_step
+from catr_fab.fabrication.pattern import (PatternError, flatten, slit_centreline, slit_contour,
                                           tube_total_length, Contour)
 from catr_fab.fabrication.machine import Machine
 from catr_fab.fabrication.sheet import cut_sheet

@@ -55,10 +55,10 @@ from catr_fab import tolerances
 from catr_fab.design.model import Slits, Tube
 from catr_fab.errors import GeometryError, InputError
 from catr_fab.design import slit_geometry
+from catr_fab.fabrication import arcs
 
 __all__ = [
     "PatternError",
-    "sagitta_step",
     "Wave",
     "Contour",
     "wave",
@@ -361,20 +361,9 @@ def slit_contour(tube: Tube, length: float, k: int = 0, kerf: float = 0.0) -> Co
     return Contour(c.points + np.array([0.0, k * tube.slits.pitch]), c.bulges.copy())
 
 
-def sagitta_step(radius: float, chord: float) -> float:
-    """Largest angle (rad) whose chord on ``radius`` deviates from the arc by ≤ ``chord`` (mm).
-
-    ``2 acos(1 - chord / radius)``, capped at ``π/2`` (also when ``chord ≥ radius``).  Used for
-    the slit arcs here and for the tube's facets in :mod:`catr_fab.mesh.build`.
-    """
-    if chord >= radius:
-        return math.pi / 2.0
-    return min(math.pi / 2.0, 2.0 * math.acos(1.0 - chord / radius))
-
-
 def _arc_steps(sweep: float, radius: float, chord: float) -> int:
     """Sub-segments for an arc so that the sagitta of each chord is at most ``chord``."""
-    step = sagitta_step(radius, chord)
+    step = arcs.sagitta_step(radius, chord)
     k = max(1, int(math.ceil(abs(sweep) / step - 1e-12)))
     # An even count puts a vertex at the middle of every arc: the tips of the round slit ends,
     # which touch the spine edges, are then exact polygon vertices.
@@ -399,15 +388,8 @@ def flatten(contour: Contour, chord: float = DEFAULT_CHORD) -> np.ndarray:
         b = B[i]
         if b == 0.0:
             continue
-        C2 = P[(i + 1) % m]
-        phi = 4.0 * math.atan(b)
-        ch = C2 - A
-        c = math.hypot(ch[0], ch[1])
-        R = c / (2.0 * math.sin(abs(phi) / 2.0))
-        mid = (A + C2) / 2.0
-        left = np.array([-ch[1], ch[0]]) / c
-        centre = mid + left * (c / 2.0) / math.tan(phi / 2.0)
-        a0 = math.atan2(A[1] - centre[1], A[0] - centre[0])
+        a = arcs.arc(A, P[(i + 1) % m], b)
+        centre, R, a0, phi = a.centre, a.radius, a.start, a.sweep
         k = _arc_steps(phi, R, chord)
         ang = a0 + phi * np.arange(1, k) / k
         out.extend(np.column_stack([centre[0] + R * np.cos(ang), centre[1] + R * np.sin(ang)]))

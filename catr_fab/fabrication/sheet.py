@@ -13,6 +13,7 @@ import numpy as np
 
 from catr_fab import tolerances
 from catr_fab.design.model import Segment
+from catr_fab.fabrication import arcs
 from catr_fab.fabrication.pattern import (PatternError, flatten, slit_centreline, slit_contour,
                                           tube_subject, tube_total_length, wave)
 
@@ -62,11 +63,7 @@ def _path_length(points: np.ndarray, bulges: np.ndarray, closed: bool) -> float:
     nxt = np.roll(points, -1, axis=0) if closed else points[1:]
     P = points if closed else points[:-1]
     B = bulges if closed else bulges[:-1]
-    c = np.hypot(*(nxt - P).T)
-    phi = 4.0 * np.arctan(B)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        arc = np.where(B == 0.0, c, c * (phi / 2.0) / np.sin(phi / 2.0))
-    return float(np.sum(arc))
+    return float(np.sum(arcs.path_lengths(P, nxt, B)))
 
 
 def cut_sheet(segment: Segment, which: str, mode: str = "outline", kerf: float | None = None,

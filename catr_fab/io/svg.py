@@ -16,6 +16,9 @@ import math
 from pathlib import Path
 from xml.sax.saxutils import escape
 
+import numpy as np
+
+from catr_fab.fabrication import arcs
 from catr_fab.fabrication.sheet import CutSheet
 from catr_fab.io.atomic import write_text
 
@@ -47,10 +50,8 @@ def path_data(points, bulges, closed: bool) -> str:
         if b == 0.0:
             parts.append(f"L{_f(x1)},{_f(y1)}")
         else:
-            x0, y0 = pts[i]
-            phi = 4.0 * math.atan(b)
-            c = math.hypot(x1 - x0, y1 - y0)
-            R = c / (2.0 * math.sin(abs(phi) / 2.0))
+            a = arcs.arc(np.array(pts[i]), np.array((x1, y1)), b)
+            R, phi = a.radius, a.sweep
             large = 1 if abs(phi) > math.pi + 1e-12 else 0
             sweep = 1 if phi > 0 else 0
             parts.append(f"A{_f(R)},{_f(R)} 0 {large} {sweep} {_f(x1)},{_f(y1)}")

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from catr_fab.fabrication import arcs
+
 __all__ = ["ContourSegment", "contour_segments", "curve2d"]
 
 _TWO_PI = 2.0 * math.pi
@@ -57,14 +59,8 @@ def contour_segments(points: np.ndarray, bulges: np.ndarray, R_o: float, base: f
             L = math.hypot(dU, dV)
             out.append(ContourSegment("line", 0.0, L, 0.0, (UA, VA), (UA, VA, dU / L, dV / L)))
         else:
-            phi = 4.0 * math.atan(b)
-            ch = C - A
-            c = math.hypot(float(ch[0]), float(ch[1]))
-            r = c / (2.0 * math.sin(abs(phi) / 2.0))
-            mid = (A + C) / 2.0
-            left = np.array([-ch[1], ch[0]]) / c
-            centre = mid + left * (c / 2.0) / math.tan(phi / 2.0)
-            a0 = math.atan2(float(A[1] - centre[1]), float(A[0] - centre[0]))
+            a = arcs.arc(A, C, b)
+            phi, r, centre, a0 = a.sweep, a.radius, a.centre, a.start
             sgn = 1.0 if phi > 0 else -1.0
             Cu, Cv = float(centre[0]) / R_o, float(centre[1]) + base
             # The circle (u, v) = R_o C + r (cos θ, sin θ) is the ellipse (U, V) = C + (r/R_o cos θ, r sin θ).

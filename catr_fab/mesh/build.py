@@ -54,7 +54,7 @@ import numpy as np
 
 from catr_fab import tolerances
 from catr_fab.errors import GeometryError
-from catr_fab.fabrication.pattern import sagitta_step
+from catr_fab.fabrication.arcs import sagitta, sagitta_step
 
 __all__ = [
     "TubeMesh",
@@ -77,7 +77,7 @@ TWO_PI = 2.0 * math.pi
 DEFAULT_ANGULAR_STEP = tolerances.MESH_ANGULAR_STEP
 
 #: Default of :func:`build_tube_mesh` when called without a chord: 1° on R = 0.85 mm, mm.
-DEFAULT_CHORD = 0.85 * (1.0 - math.cos(DEFAULT_ANGULAR_STEP / 2.0))
+DEFAULT_CHORD = sagitta(0.85, DEFAULT_ANGULAR_STEP)
 
 
 @dataclass(frozen=True)
@@ -544,7 +544,7 @@ def default_chord(R_o: float) -> float:
     >>> round(angular_step(0.4, default_chord(0.4)) / DEFAULT_ANGULAR_STEP, 12)
     1.0
     """
-    return float(R_o) * (1.0 - math.cos(DEFAULT_ANGULAR_STEP / 2.0))
+    return sagitta(float(R_o), DEFAULT_ANGULAR_STEP)
 
 
 def tube_region(tube, length: float, chord: float | None = None):

@@ -49,6 +49,7 @@ import numpy as np
 
 from catr_fab import tolerances
 from catr_fab.errors import GeometryError
+from catr_fab.fabrication import arcs
 
 __all__ = [
     "Facets",
@@ -111,7 +112,7 @@ class Facets:
 
     @property
     def chord(self) -> float:
-        return float(self.R_o * (1.0 - math.cos(float(self.steps.max()) / 2.0)))
+        return float(arcs.sagitta(self.R_o, float(self.steps.max())))
 
     def summary(self) -> dict:
         s = self.steps

@@ -37,6 +37,7 @@ import numpy as np
 
 from catr_fab.design.model import Tube
 from catr_fab.errors import GeometryError
+from catr_fab.fabrication import arcs
 from catr_fab.fabrication.pattern import PatternError
 
 __all__ = ["Sizing", "CellMesh", "KINDS", "cell_mesh", "cell_bounds"]
@@ -116,15 +117,6 @@ def cell_bounds(tube: Tube) -> tuple[float, float]:
                             "neighbouring slits overlap axially and no unit cell of one pitch has whole-tube edges "
                             "(docs/model.md §4.3)")
     return 0.0, pitch
-
-
-def _arc_centre(A: np.ndarray, B: np.ndarray, bulge: float) -> tuple[np.ndarray, float]:
-    """Centre and signed sweep of the arc from ``A`` to ``B`` with DXF ``bulge`` (tan(sweep/4))."""
-    phi = 4.0 * math.atan(bulge)
-    ch = B - A
-    c = math.hypot(ch[0], ch[1])
-    left = np.array([-ch[1], ch[0]]) / c
-    return (A + B) / 2.0 + left * (c / 2.0) / math.tan(phi / 2.0), phi
 
 
 class _Gmsh:
@@ -232,7 +224,8 @@ def cell_mesh(tube: Tube, length: float, sizing: Sizing, kind: str = "cut", refi
                 if B[i] == 0.0:
                     path.append((g.addLine(tags[i], tags[j]), "side"))
                     continue
-                centre, phi = _arc_centre(P[i], P[j], float(B[i]))
+                a = arcs.arc(P[i], P[j], float(B[i]))
+                centre, phi = a.centre, a.sweep
                 ct = g.addPoint(float(centre[0]), float(centre[1]), 0)
                 if abs(phi) > 0.75 * math.pi:  # gmsh arcs must sweep less than π: split the round end
                     R = float(np.linalg.norm(P[i] - centre))
