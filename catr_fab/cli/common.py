@@ -51,6 +51,22 @@ def length_bounds(columns) -> dict[str, tuple[float, str]]:
     return {c: (LENGTH_MAX, "mm") for c in columns if c in ("x", "y", "z", "Dp") or c.startswith(("q_", "Dp_"))}
 
 
+def parse_formats(text: str | None, known: tuple[str, ...]) -> tuple[str, ...]:
+    """``--format "dxf,svg"`` → ``("dxf", "svg")`` (lower case, in order, repeats dropped);
+    ``None`` → every one of ``known``.  An unknown or an empty list is bad input."""
+    from catr_fab.errors import InputError
+
+    if text is None:
+        return known
+    items = tuple(dict.fromkeys(t.strip().lower() for t in str(text).split(",") if t.strip()))
+    for f in items:
+        if f not in known:
+            raise InputError(f"--format {f!r}: unknown; choose from {', '.join(known)}")
+    if not items:
+        raise InputError(f"--format {text!r}: give at least one of {', '.join(known)}")
+    return items
+
+
 def check_chord(chord) -> None:
     """``--chord``: ``ARC_CHORD ≤ chord < 0.1`` mm, checked before any work."""
     if chord is None:

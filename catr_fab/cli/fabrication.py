@@ -5,16 +5,17 @@ from __future__ import annotations
 import math
 import sys
 
-from catr_fab.cli.common import design_arg, emit_json, load, output_dir
+from catr_fab.cli.common import design_arg, emit_json, load, output_dir, parse_formats
 
 __all__ = ["register", "cmd_cut"]
 
 
 def cmd_cut(args) -> int:
-    from catr_fab.io.cutlist import parse_formats, write_cut
+    from catr_fab.fabrication.plan import FORMATS
+    from catr_fab.io.cutlist import write_cut
 
     robot = load(args)
-    formats = parse_formats(args.format)
+    formats = parse_formats(args.format, FORMATS)
     if args.kerf is not None and not (args.kerf >= 0 and math.isfinite(args.kerf)):
         from catr_fab.errors import InputError
 

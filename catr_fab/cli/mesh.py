@@ -5,16 +5,16 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from catr_fab.cli.common import check_chord, design_arg, emit_json, load, output_dir
+from catr_fab.cli.common import check_chord, design_arg, emit_json, load, output_dir, parse_formats
 
 __all__ = ["register", "cmd_mesh", "cmd_inspect"]
 
 
 def cmd_mesh(args) -> int:
-    from catr_fab.io.meshfiles import parse_formats, write_robot_meshes
+    from catr_fab.io.meshfiles import FORMATS, write_robot_meshes
 
     robot = load(args)
-    formats = parse_formats(args.format)
+    formats = parse_formats(args.format, FORMATS)
     check_chord(args.chord)
     files, _meshes, summary = write_robot_meshes(robot, output_dir(args.output), formats=formats, chord=args.chord)
     if args.json:

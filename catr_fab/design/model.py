@@ -28,6 +28,7 @@ from typing import Mapping
 from catr_fab import tolerances
 from catr_fab.design import limits
 from catr_fab.design.materials import MATERIALS, Material
+from catr_fab.design.nesting import gap_too_small, radial_gap
 from catr_fab.errors import DesignError
 
 __all__ = [
@@ -427,8 +428,8 @@ def _validate_segment(seg: Segment, path: str, rules: Rules) -> list[str]:
     p += _validate_tube(seg.inner, f"{path}.inner")
     o, i = seg.outer, seg.inner
     if o.id > 0 and i.od > 0:
-        gap = (o.id - i.od) / 2.0
-        if gap < rules.radial_gap - tolerances.GAP_SLACK:
+        gap = radial_gap(o.id, i.od)
+        if gap_too_small(gap, rules.radial_gap):
             p.append(_v(f"{path}.inner.od", i.od, "mm",
                         f"radial gap to the outer tube (id {o.id:g} mm) is {gap:.4g} mm, "
                         f"below the minimum {rules.radial_gap:g} mm (rules.radial_gap)"))
@@ -464,8 +465,8 @@ def validate_robot(robot: Robot) -> list[str]:
     for k in range(1, len(robot.segments)):
         prox, dist = robot.segments[k - 1], robot.segments[k]
         if prox.inner.id > 0 and dist.outer.od > 0:
-            gap = (prox.inner.id - dist.outer.od) / 2.0
-            if gap < r.radial_gap - tolerances.GAP_SLACK:
+            gap = radial_gap(prox.inner.id, dist.outer.od)
+            if gap_too_small(gap, r.radial_gap):
                 p.append(_v(f"segments[{k}].outer.od", dist.outer.od, "mm",
                             f"must pass through segments[{k-1}].inner (id {prox.inner.id:g} mm) with a radial "
                             f"gap ≥ {r.radial_gap:g} mm, the gap is {gap:.4g} mm"))

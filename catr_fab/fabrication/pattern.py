@@ -140,8 +140,7 @@ def slit_centre(tube: Tube, length: float, k: int) -> float:
     >>> round(slit_centre(t, 30.0, 0), 12) == round(30.0 / 60 / 2, 12)
     True
     """
-    s = tube.slits
-    return (k + 0.5) * (s.d_s + s.d_g)
+    return (k + 0.5) * tube.slits.pitch
 
 
 def tube_subject(tube: Tube) -> str:
@@ -154,7 +153,7 @@ def _check_wave(w: Wave, subject: str) -> None:
     problems = []
     if w.slits.period <= 0:
         problems.append(f"period 2 l_s - 2 d_h/tan θ_s = {w.slits.period:.6g} mm must be positive")
-    neck = w.slits.l_s - 2.0 * a
+    neck = w.slits.neck
     if neck <= 0:
         problems.append(f"tenon neck l_s - 2 d_h/tan θ_s = {neck:.6g} mm must be positive (docs/model.md §4)")
     # The round corner at the top of the first flank reaches u = u0 + end - a - r; it must not
@@ -176,9 +175,9 @@ def _check_wave(w: Wave, subject: str) -> None:
                         f"(d_s/2) cot(θ_s/2) = {trim:.6g} mm")
     if w.end - r - trim <= 0:
         problems.append(f"end half-plateau {w.end - r:.6g} mm is shorter than the inner-corner trim {trim:.6g} mm")
-    # The material neck of a tenon lies between the round corners at the feet of its two
-    # flanks, centres l_s - 2a apart: l_s - 2a - d_s.
-    mat_neck = neck - 2.0 * r
+    # The material neck of a tenon lies between the round corners (radius d_s/2) at the feet of
+    # its two flanks, centres l_s - 2a apart: l_s - 2a - d_s.
+    mat_neck = w.slits.material_neck
     if neck > 0 and mat_neck <= 0:
         problems.append(f"material neck l_s - 2 d_h/tan θ_s - d_s = {mat_neck:.6g} mm: "
                         "the slit would cut the tenons off")

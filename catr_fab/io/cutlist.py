@@ -11,29 +11,10 @@ from pathlib import Path
 
 from catr_fab.fabrication.plan import FORMATS, CutPlan, cutlist, plan_cut
 from catr_fab.design.model import Robot
-from catr_fab.errors import InputError
 from catr_fab.io.atomic import write_bytes, write_text
 from catr_fab.io.jsonio import dumps
 
-__all__ = ["write_cut", "cutlist_json", "parse_formats", "job_times"]
-
-
-def parse_formats(text: str | None) -> tuple[str, ...]:
-    """``"dxf,svg"`` → ``("dxf", "svg")``; raises :class:`InputError` naming an unknown format."""
-    if text is None:
-        return FORMATS
-    out = []
-    for part in str(text).split(","):
-        f = part.strip().lower()
-        if not f:
-            continue
-        if f not in FORMATS:
-            raise InputError(f"--format {f!r}: unknown; choose from {', '.join(FORMATS)}")
-        if f not in out:
-            out.append(f)
-    if not out:
-        raise InputError("--format: give at least one of " + ", ".join(FORMATS))
-    return tuple(out)
+__all__ = ["write_cut", "cutlist_json", "job_times"]
 
 
 def job_times(robot: Robot, mode: str = "outline", kerf: float | None = None) -> dict:

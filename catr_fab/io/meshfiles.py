@@ -47,7 +47,6 @@ __all__ = [
     "from_gltf_frame",
     "glb_bytes",
     "mesh_bytes",
-    "parse_formats",
     "read_mesh",
     "stl_bytes",
     "threemf_bytes",
@@ -364,17 +363,6 @@ def read_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
 
 
 # ------------------------------------------------------------------- a whole design
-
-
-def parse_formats(text: str | None) -> tuple[str, ...]:
-    """``"stl,3mf"`` → ``("stl", "3mf")``; ``None`` → all formats.  Unknown names are bad input."""
-    if text is None:
-        return FORMATS
-    items = tuple(dict.fromkeys(t.strip().lower() for t in str(text).split(",") if t.strip()))
-    bad = [t for t in items if t not in FORMATS]
-    if bad or not items:
-        raise InputError(f"--format {text!r}: must be a comma-separated list of {', '.join(FORMATS)}")
-    return items
 
 
 def write_robot_meshes(robot, out: str | Path, *, formats=FORMATS, chord: float | None = None,

@@ -32,6 +32,7 @@ import numpy as np
 from catr_fab import tolerances
 from catr_fab.design.model import TABLE1_BOUNDS, Robot
 from catr_fab.design import slit_geometry
+from catr_fab.design.nesting import gap_too_small, radial_gap
 from catr_fab.physics import slit
 from catr_fab.physics.kinetostatics import bending_strain
 from catr_fab.physics.sections import bend_moment, lateral_moment, neutral_offset
@@ -53,11 +54,6 @@ __all__ = [
 TUBE_FIELDS = ("od", "id", "beta", "l_s", "d_g", "N", "n", "d_s", "d_h", "theta_s")
 INTEGER_FIELDS = ("N", "n")
 _SLIT_FIELDS = ("beta", "l_s", "d_g", "N", "n", "d_s", "d_h", "theta_s")
-
-#: ``validate_robot`` compares radial gaps with this slack (mm): the same number here so that a
-#: gap written exactly at the limit passes in both (catr_fab.design.model._validate_segment).
-_GAP_SLACK = tolerances.GAP_SLACK
-
 
 @dataclass(frozen=True)
 class TubeBase:
@@ -196,9 +192,9 @@ def evaluate(base: Base, params: dict[str, np.ndarray], waive_table1: bool = Fal
         mismatch = slit.closure_mismatch(o["N"], o["d_s"], o["theta_s"], i["N"], i["d_s"])
         cols[f"{s}.closure_mismatch"] = mismatch
         warns[f"closure-mismatch:{s}"] = np.abs(mismatch) > tolerances.CLOSURE_REL
-        gap = (o["id"] - i["od"]) / 2.0
+        gap = radial_gap(o["id"], i["od"])
         cols[f"{s}.radial_gap"] = gap
-        errors[f"radial-gap:{s}"] = gap < base.radial_gap - _GAP_SLACK
+        errors[f"radial-gap:{s}"] = gap_too_small(gap, base.radial_gap)
         theta_check = np.maximum(np.maximum(reach_push, reach_pull), 0.0)
         for which, tp, tb in (("outer", o, seg.outer), ("inner", i, seg.inner)):
             k = tb.key
@@ -231,9 +227,9 @@ def evaluate(base: Base, params: dict[str, np.ndarray], waive_table1: bool = Fal
             errors[f"table1-bound:{k}"] = err
             warns[f"table1-bound:{k}"] = warn
     for prox, dist in zip(base.segments, base.segments[1:]):
-        gap = (P[prox.inner.key]["id"] - P[dist.outer.key]["od"]) / 2.0
+        gap = radial_gap(P[prox.inner.key]["id"], P[dist.outer.key]["od"])
         cols[f"{prox.name}-{dist.name}.radial_gap"] = gap
-        errors[f"radial-gap:{prox.name}-{dist.name}"] = gap < base.radial_gap - _GAP_SLACK
+        errors[f"radial-gap:{prox.name}-{dist.name}"] = gap_too_small(gap, base.radial_gap)
     cols = {k: np.broadcast_to(np.asarray(v, dtype=float), (m,)).copy() for k, v in cols.items()}
     errors = {k: np.broadcast_to(v, (m,)).copy() for k, v in errors.items()}
     warns = {k: np.broadcast_to(v, (m,)).copy() for k, v in warns.items()}
