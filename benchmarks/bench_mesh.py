@@ -83,7 +83,7 @@ def bench_meshing(robot, repeats: int) -> None:
 
 
 def bench_files_and_inspection(robot) -> None:
-    from catr_fab.mesh.inspect import inspect_mesh, tube_reference
+    from catr_fab.mesh.inspection import inspect_mesh, tube_reference
     from catr_fab.io.meshfiles import FORMATS, mesh_bytes
     from catr_fab.mesh.build import tube_mesh
 
@@ -115,7 +115,7 @@ def bench_build_stages(robot, repeats: int) -> None:
     from pathlib import Path
 
     from catr_fab.pipeline import BuildContext, stage_inspect, stage_mesh
-    from catr_fab.mesh.inspect import _inspect_tube_cached
+    from catr_fab.mesh.inspection import _inspect_tube_cached
     from catr_fab.mesh.build import _tube_mesh_cached
 
     rows = []
@@ -145,7 +145,7 @@ def bench_build_stages(robot, repeats: int) -> None:
 
 
 def bench_convergence(robot, factors) -> None:
-    from catr_fab.mesh.inspect import inspect_mesh, tube_reference
+    from catr_fab.mesh.inspection import inspect_mesh, tube_reference
     from catr_fab.mesh.build import build_tube_mesh, default_chord, tube_region
     from catr_fab.fabrication import pattern
 

@@ -11,7 +11,7 @@ import pytest
 from catr_fab import tolerances
 from catr_fab.io.meshfiles import FORMATS, assembly_glb_bytes, mesh_bytes, read_mesh
 from catr_fab.mesh.build import robot_meshes, tube_mesh
-from catr_fab.mesh.inspect import inspect_mesh, tube_reference
+from catr_fab.mesh.inspection import inspect_mesh, tube_reference
 from catr_fab.mesh.topology import topology
 from catr_fab.physics.sections import polygon_moments, spine_section
 
@@ -345,7 +345,7 @@ def _faceted_spine(seg, which, m):
 def test_through_slit_section_is_exactly_the_faceted_spine(paper_robot):
     """S(z_ref) minus the shadows of the band's faces is the faceted spine sector, to Clipper's
     (scaled) grid: 1e-9 relative even for I_bend, which is ~700× smaller than ∫x² dA."""
-    from catr_fab.mesh.inspect import _frame_moments, through_slit_section
+    from catr_fab.mesh.inspection import _frame_moments, through_slit_section
 
     seg = paper_robot.segments[0]
     m = tube_mesh(seg, "inner", chord=4e-4)
@@ -359,7 +359,7 @@ def test_through_slit_section_is_exactly_the_faceted_spine(paper_robot):
 
 def test_a_single_slice_is_not_the_through_slit_section(paper_robot):
     """The dovetail's mid-plane leaves tenon pieces: the band intersection removes them."""
-    from catr_fab.mesh.inspect import section_rings, through_slit_section
+    from catr_fab.mesh.inspection import section_rings, through_slit_section
 
     seg = paper_robot.segments[1]
     m = tube_mesh(seg, "outer", chord=4e-4)
@@ -393,7 +393,7 @@ def test_section_rings_of_a_box_with_a_hole():
                                                      tri_verts=np.array(t.faces, dtype=np.uint64)))
     out = (man(box) - man(hole)).to_mesh64()
     V, F = np.array(out.vert_properties)[:, :3], np.array(out.tri_verts, dtype=np.int64)
-    from catr_fab.mesh.inspect import section_rings, slice_moments
+    from catr_fab.mesh.inspection import section_rings, slice_moments
 
     rings = section_rings(V, F, 0.1)
     m = polygon_moments(rings)

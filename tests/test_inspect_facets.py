@@ -18,7 +18,7 @@ from catr_fab.cli import main
 from catr_fab.io.meshfiles import mesh_bytes
 from catr_fab.mesh.build import tube_mesh
 from catr_fab.mesh.facets import faceted_volume, facets_of_ring, ring_corners
-from catr_fab.mesh.inspect import inspect_mesh, tube_reference
+from catr_fab.mesh.inspection import inspect_mesh, tube_reference
 
 RTOL = tolerances.MESH_CHECK_REL
 

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from catr_fab.mesh.build import tube_mesh
-from catr_fab.mesh.inspect import through_slit_section
+from catr_fab.mesh.inspection import through_slit_section
 from catr_fab.physics.kinetostatics import offsets, tip_position
 from catr_fab.physics.slit import segment_locks
 

@@ -9,7 +9,7 @@ import pytest
 from shapely.geometry import LineString, box
 
 from catr_fab.errors import GeometryError
-from catr_fab.mesh.inspect import inspect_mesh, tube_reference
+from catr_fab.mesh.inspection import inspect_mesh, tube_reference
 from catr_fab.mesh.topology import topology
 from catr_fab.mesh.assembly import assembly_placement
 from catr_fab.mesh.build import (angular_step, build_tube_mesh, robot_meshes,
@@ -125,7 +125,7 @@ def test_second_order_convergence_in_the_angular_step():
     steps = []
     for chord in (4e-4, 1e-4, 2.5e-5):
         m = build_tube_mesh(R_O, R_I, 2.0 + 3 * PITCH, 1.0, _dovetail(beta), PITCH, 3, chord=chord)
-        from catr_fab.mesh.inspect import TubeReference
+        from catr_fab.mesh.inspection import TubeReference
 
         ref = TubeReference("t", R_O, R_I, beta, 3, m.length, _dovetail(beta).area,
                             tuple(m.slit_band(k) for k in range(3)), 0.5)

@@ -6,7 +6,7 @@ of the middle slit is the same polygon and the volume's relative error is the sa
 
 import numpy as np
 
-from catr_fab.mesh.inspect import inspect_tube
+from catr_fab.mesh.inspection import inspect_tube
 from catr_fab.pipeline.stages import SPECIMEN_SLITS, specimen
 
 

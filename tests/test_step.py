@@ -142,7 +142,7 @@ def test_paper_tube_solid_is_exact(paper_robot, index):
 
 
 def test_analytic_volume_is_the_mesh_inspections(paper_robot):
-    from catr_fab.mesh.inspect import tube_reference
+    from catr_fab.mesh.inspection import tube_reference
 
     for seg, which, _ in paper_robot.tubes():
         assert brep.tube_solid(seg, which).volume_analytic == pytest.approx(

@@ -28,7 +28,7 @@ def cmd_mesh(args) -> int:
 
 def cmd_inspect(args) -> int:
     from catr_fab.errors import GeometryError, InputError
-    from catr_fab.mesh.inspect import inspect_mesh, tube_reference
+    from catr_fab.mesh.inspection import inspect_mesh, tube_reference
     from catr_fab.io.meshfiles import read_mesh
 
     V, F = read_mesh(args.mesh)

@@ -25,7 +25,7 @@ def cmd_optimise(args) -> int:
         result = optimise_checked(robot, args.formulation, pick=pick, material=args.material,
                                   kerf=args.kerf, max_points=args.points, theta_max=args.theta_max,
                                   progress=progress if bar is not None else None)
-    from catr_fab.report.front import front_files
+    from catr_fab.report.pareto import front_files
 
     files, summary = write_optimise_outputs(result, out, front_files(result))
     if args.json:

@@ -18,7 +18,7 @@ def write_optimise_outputs(result, out: Path, figures: Mapping[str, bytes] | Non
     """Write every file of ``result`` (an :class:`~catr_fab.optimise.run.OptimiseResult`) into ``out``.
 
     ``figures`` maps file names to bytes already rendered (the front plot,
-    :func:`catr_fab.report.front.front_files`): ``io`` writes, it does not draw.  Returns the
+    :func:`catr_fab.report.pareto.front_files`): ``io`` writes, it does not draw.  Returns the
     written paths and the summary dict (as written to ``summary.json``).
     """
     from catr_fab.optimise import CSV_COLUMNS, csv_rows

@@ -28,7 +28,7 @@ single 60-slit tube at 256 segments per turn).
   ``u = 0 ≡ 2π R_o`` lies on the spine centreline, where nothing is cut.
 * The result is checked exactly by edge bookkeeping (closed, consistently oriented, connected,
   genus ``1 + N`` from the Euler characteristic; the result is kept in ``info["topology"]``
-  so that :func:`catr_fab.mesh.inspect.inspect_tube` does not compute it again);
+  so that :func:`catr_fab.mesh.inspection.inspect_tube` does not compute it again);
   ``validate="manifold"`` also hands it to ``manifold3d.Manifold`` (≈ 1 s per 850k triangles,
   the larger part of the cost otherwise), as ``catr-fab inspect`` does.  The exported arrays
   are our own, deterministic ones (not Manifold's reordering).

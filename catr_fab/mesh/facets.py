@@ -123,7 +123,7 @@ class Facets:
 def facets_of_ring(rings, R_o: float, R_i: float, centre: float) -> Facets:
     """Facet angles from the rings of a slice through an uncut part of the tube.
 
-    rings : the slice's rings (:func:`catr_fab.mesh.inspect.section_rings`); each corner is given
+    rings : the slice's rings (:func:`catr_fab.mesh.inspection.section_rings`); each corner is given
     to the outer or inner circle by its radius (nearer ``R_o`` or ``R_i``).  centre : rad — the
     design's spine centre, so the angles are measured from it.
     """

@@ -5,7 +5,7 @@
 * :mod:`~catr_fab.optimise.solve` — Algorithm 1 (stage 1, ε-constraint stage 2), the front, the
   knee, the cvxpy relaxation bound, the infeasibility diagnosis;
 * :mod:`~catr_fab.optimise.run` — a whole robot: fronts, chosen design, CSV rows and summary;
-* :mod:`~catr_fab.report.front` — the front plot as SVG/PNG bytes.
+* :mod:`~catr_fab.report.pareto` — the front plot as SVG/PNG bytes.
 
 Pure: nothing here reads or writes files.
 """

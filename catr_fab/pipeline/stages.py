@@ -284,7 +284,7 @@ def stage_optimise(ctx: BuildContext) -> list[Path]:
     if result is None:
         ctx.results["optimise"] = {"infeasible": infeasible, "material": None, "summary": None, "result": None}
         return []
-    from catr_fab.report.front import front_files
+    from catr_fab.report.pareto import front_files
 
     files, summary = write_optimise_outputs(result, ctx.out / "optimise", front_files(result, png=False))
     ctx.results["optimise"] = {"infeasible": infeasible, "material": material, "summary": summary,
@@ -435,7 +435,7 @@ def stage_inspect(ctx: BuildContext) -> list[Path]:
     from concurrent.futures import ThreadPoolExecutor
 
     from catr_fab.mesh.build import DEFAULT_ANGULAR_STEP
-    from catr_fab.mesh.inspect import inspect_mesh, inspect_tube, tube_reference
+    from catr_fab.mesh.inspection import inspect_mesh, inspect_tube, tube_reference
 
     meshes = ctx.results["mesh"]["meshes"]
     names = [(f"{seg.name}-{which}", seg, which) for seg, which, _tube in ctx.robot.tubes()]

@@ -5,7 +5,7 @@ It used to raise "no rigid base or tip land" and fail the build with exit 1.
 
 import dataclasses
 
-from catr_fab.mesh.inspect import inspect_tube
+from catr_fab.mesh.inspection import inspect_tube
 
 
 def test_tube_without_lands_is_inspected(paper_robot):
