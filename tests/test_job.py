@@ -30,7 +30,7 @@ from catr_fab.fabrication.job import plan_tube, report_rows
 from catr_fab.fabrication.machine import Machine
 from catr_fab.fabrication.pattern import PatternError, flatten, slit_centreline, slit_contour
 from catr_fab.io.gcode import program_text, write_job
-from catr_fab.io.machine import MachineError, load_machine, loads_machine
+from catr_fab.io.machine_toml import MachineError, load_machine, loads_machine
 
 gcodeparser = pytest.importorskip("gcodeparser")
 

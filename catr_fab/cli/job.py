@@ -13,7 +13,7 @@ __all__ = ["register", "cmd_job"]
 def cmd_job(args) -> int:
     from catr_fab.errors import InputError
     from catr_fab.io.gcode import write_job
-    from catr_fab.io.machine import load_machine
+    from catr_fab.io.machine_toml import load_machine
 
     if args.kerf is not None and not (args.kerf >= 0 and math.isfinite(args.kerf)):
         raise InputError(f"--kerf = {args.kerf!r} mm: must be a non-negative finite width")

@@ -3,7 +3,7 @@
 Pure planning (numpy only, no file formats): :func:`plan_tube` turns one tube of a design and a
 :class:`Machine` profile into a :class:`TubeJob` — the ordered laser runs in the machine's own
 quantised coordinates, the feed of every move and the time estimate.  Writing the program text is
-:mod:`catr_fab.io.gcode`'s job, reading a profile file :mod:`catr_fab.io.machine`'s.
+:mod:`catr_fab.io.gcode`'s job, reading a profile file :mod:`catr_fab.io.machine_toml`'s.
 
 Coordinates (docs/model.md §4.1, §8): ``X`` is axial, mm from the tube's base end
 (``X = base_length + v``); ``Y = u`` is arc length on the outer surface from the tube's own spine

@@ -1,6 +1,6 @@
 """A rotary tube-laser machine profile as plain, immutable data (docs/job.md).
 
-What :mod:`catr_fab.fabrication.job` plans against; :mod:`catr_fab.io.machine` reads it from a
+What :mod:`catr_fab.fabrication.job` plans against; :mod:`catr_fab.io.machine_toml` reads it from a
 TOML file and checks every key.  The defaults here are the shipped default profile
 (``catr_fab/machines/linuxcnc-fibre.toml``).
 """
@@ -25,7 +25,7 @@ class Machine:
     """A rotary tube-laser profile (docs/job.md): dialect, axes, feeds, laser words, lead-ins.
 
     Lengths in mm and feeds in mm/min on the tube's outer surface whatever ``units`` the program
-    uses; rotary rapid in deg/min; dwell in s.  Built and checked by :mod:`catr_fab.io.machine`.
+    uses; rotary rapid in deg/min; dwell in s.  Built and checked by :mod:`catr_fab.io.machine_toml`.
 
     name, description : str.  dialect : ``"linuxcnc"`` (RS-274/NGC as LinuxCNC reads it).
     axial, rotary : axis letters (``X`` / ``A`` by default).

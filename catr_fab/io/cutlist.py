@@ -25,7 +25,7 @@ def job_times(robot: Robot, mode: str = "outline", kerf: float | None = None) ->
     """
     from catr_fab.fabrication.job import job_summary, plan_tube
     from catr_fab.fabrication.pattern import PatternError
-    from catr_fab.io.machine import load_machine
+    from catr_fab.io.machine_toml import load_machine
 
     machine = load_machine()
     out = {}

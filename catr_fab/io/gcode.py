@@ -129,7 +129,7 @@ def write_job(robot: Robot, out_dir: str | Path, machine: Machine | str | Path |
     profile, an output folder that cannot be written) or ``PatternError`` (a tube that cannot be
     cut) before writing anything.
     """
-    from catr_fab.io.machine import load_machine
+    from catr_fab.io.machine_toml import load_machine
     from catr_fab.io.paths import output_dir
 
     if not isinstance(machine, Machine):

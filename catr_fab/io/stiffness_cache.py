@@ -166,7 +166,7 @@ def stiffness_result(robot: Robot, level: str = "default", cache_dir=None, progr
 
 
 def stiffness_report(robot: Robot, level: str = "default", cache_dir=None, progress=None) -> dict:
-    """Everything the report's stiffness section shows (:func:`catr_fab.validation.stiffness.report_data`).
+    """Everything the report's stiffness section shows (:func:`catr_fab.validation.fe_comparison.report_data`).
 
     Plain data and one SVG string: the strain map of the cell of the tube that strains most at
     its push lock, the convergence table, the strain check at each lock, Table IV with the FE
@@ -176,7 +176,7 @@ def stiffness_report(robot: Robot, level: str = "default", cache_dir=None, progr
     """
     from catr_fab.io.design_toml import is_bench_segment
     from catr_fab.physics.fe.summary import stiffness_json
-    from catr_fab.validation.stiffness import report_data
+    from catr_fab.validation.fe_comparison import report_data
 
     recs = stiffness_records(robot, level, cache_dir, progress)
     return report_data(robot, stiffness_json(robot, recs, level), {n: r["_map"] for n, r in recs.items()},
