@@ -21,7 +21,7 @@ import time
 CHILD = r"""
 import json, sys, time
 from catr_fab.io.design_toml import load_design
-from catr_fab.io.stiffness_cache import stiffness_result
+from catr_fab.pipeline.fe_runs import stiffness_result
 level, name = sys.argv[1], sys.argv[2]
 t0 = time.perf_counter()
 res = stiffness_result(load_design(), level, cache_dir=False, tubes=[name])
@@ -68,7 +68,7 @@ def main(argv=None) -> int:
         })
     # warm: the whole design through a cache filled by one cold pass
     from catr_fab.io.design_toml import load_design
-    from catr_fab.io.stiffness_cache import stiffness_result
+    from catr_fab.pipeline.fe_runs import stiffness_result
 
     robot = load_design()
     with tempfile.TemporaryDirectory() as tmp:

@@ -50,7 +50,7 @@ def cache_dir(tmp_path_factory):
 @pytest.fixture(scope="module")
 def coarse(paper_robot, cache_dir):
     """The coarse ``stiffness`` result of the paper design and its solve time (cached in ``cache_dir``)."""
-    from catr_fab.io.stiffness_cache import stiffness_result
+    from catr_fab.pipeline.fe_runs import stiffness_result
 
     t0 = time.perf_counter()
     result = stiffness_result(paper_robot, "coarse", cache_dir=cache_dir)
@@ -213,7 +213,7 @@ def test_result_keys_and_segments(coarse, paper_robot):
 
 def test_cache_skips_the_solve(coarse, paper_robot, cache_dir):
     """A second request of an unchanged design reads the cache: same numbers, no solve."""
-    from catr_fab.io.stiffness_cache import stiffness_result
+    from catr_fab.pipeline.fe_runs import stiffness_result
 
     first, seconds = coarse
     t0 = time.perf_counter()
@@ -250,7 +250,7 @@ def test_cache_key_is_per_tube_and_follows_the_cell(paper_robot):
 
 def test_report_data(coarse, paper_robot, cache_dir):
     """Report section: strain map SVG, Table IV beside three predictions with their rms, forces vs the gauge."""
-    from catr_fab.io.stiffness_cache import stiffness_report
+    from catr_fab.pipeline.fe_runs import stiffness_report
     from catr_fab.validation.table_iv import TABLE_IV, TABLE_IV_EI_FIT, table_iv_fast
 
     rep = stiffness_report(paper_robot, "coarse", cache_dir=cache_dir)
@@ -274,7 +274,7 @@ def test_report_data(coarse, paper_robot, cache_dir):
     # bench to compare with, so no Table IV (its loads fold the 180 mm segment: no equilibrium).
     from dataclasses import replace
 
-    from catr_fab.io.design_toml import is_bench_segment
+    from catr_fab.pipeline.bench import is_bench_segment
 
     long = replace(paper_robot, segments=tuple(
         replace(seg, length=6 * seg.length, outer=replace(seg.outer, slits=replace(seg.outer.slits, N=6 * seg.outer.slits.N)),

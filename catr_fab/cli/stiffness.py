@@ -45,7 +45,7 @@ def _print_plain(out) -> None:
 def cmd_stiffness(args) -> int:
     """FE stiffness of the design's tubes (docs/model.md §8, §11); ``--plain`` checks the solver on uncut tubes."""
     from catr_fab.io.jsonio import dumps
-    from catr_fab.io.stiffness_cache import stiffness_records, stiffness_result
+    from catr_fab.pipeline.fe_runs import stiffness_records, stiffness_result
     from catr_fab.physics.fe import plain_json
 
     robot = load(args)

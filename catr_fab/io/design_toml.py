@@ -10,7 +10,6 @@ holds exactly (docs/model.md §4, §8).
 
 from __future__ import annotations
 
-import functools
 
 import math
 import re
@@ -24,8 +23,7 @@ from catr_fab.design.model import MATERIALS, Material, Robot, Rules, Segment, Sl
 from catr_fab.io.textfile import read_user_text
 from catr_fab.errors import DesignError
 
-__all__ = ["load_design", "loads_design", "default_design_text", "DEFAULT_DESIGN_NAME", "dumps_design",
-           "is_bench_segment"]
+__all__ = ["load_design", "loads_design", "default_design_text", "DEFAULT_DESIGN_NAME", "dumps_design"]
 
 DEFAULT_DESIGN_NAME = "paper-dual-segment"
 
@@ -130,21 +128,6 @@ class _Collector:
 
 
 _BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
-
-
-def is_bench_segment(segment) -> bool:
-    """Whether ``segment`` is the paper's proximal segment, the one its Table IV bench measured.
-
-    Table IV (docs/model.md §7.2) holds only for that segment, whatever the design is called;
-    elsewhere there is no measurement to compare with (and its loads can fold a longer segment).
-    """
-    return segment == _bench_segment()
-
-
-@functools.lru_cache(maxsize=1)
-def _bench_segment():
-    """The embedded design's proximal segment, parsed once (segments are immutable)."""
-    return load_design(None).segments[0]
 
 
 def _key(key: str) -> str:

@@ -170,7 +170,7 @@ def stage_stiffness(ctx: BuildContext) -> list[Path]:
     paper's four tubes at the default level).
     """
     from catr_fab.io.atomic import write_text
-    from catr_fab.io.stiffness_cache import stiffness_report
+    from catr_fab.pipeline.fe_runs import stiffness_report
 
     report = stiffness_report(ctx.robot, ctx.options.get("stiffness_level", "default"),
                               ctx.options.get("stiffness_cache"))
@@ -225,7 +225,7 @@ def stage_verification(ctx: BuildContext) -> list[Path]:
     ctx.results["workspace"] = ws
     ctx.results["workspace_points"] = P  # the report draws these; not written to any file
     statics = None
-    from catr_fab.io.design_toml import is_bench_segment
+    from catr_fab.pipeline.bench import is_bench_segment
 
     # Table IV was measured on the paper's proximal segment only: compare when this design's
     # proximal segment is that one.
