@@ -19,7 +19,7 @@ from pathlib import Path
 
 from catr_fab import load_design
 from catr_fab.fabrication.checks import fabrication_checks
-from catr_fab.io.cutlist import write_cut
+from catr_fab.pipeline.cut_files import write_cut
 from catr_fab.io.dxf import dxf_bytes
 from catr_fab.io.svg import svg_text
 from catr_fab.fabrication.sheet import cut_sheet

@@ -21,7 +21,8 @@ from pathlib import Path
 
 from catr_fab import load_design
 from catr_fab.fabrication.job import plan_job
-from catr_fab.io.gcode import program_text, write_job
+from catr_fab.io.gcode import program_text
+from catr_fab.pipeline.job_files import write_job
 from catr_fab.io.machine_toml import load_machine
 
 SECOND = Path(__file__).resolve().parents[1] / "catr_fab" / "machines" / "linuxcnc-sync-g93.toml"

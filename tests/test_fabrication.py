@@ -20,7 +20,7 @@ from catr_fab.validation.analysis import analyse
 from catr_fab.design.model import Robot
 from catr_fab.errors import DesignError
 from catr_fab.fabrication.checks import FAB_CHORD, fabrication_checks, measure_tube, tube_fabrication_checks
-from catr_fab.io.cutlist import write_cut
+from catr_fab.pipeline.cut_files import write_cut
 from catr_fab.fabrication.pattern import PatternError, flatten, slit_contour, slit_region
 
 TUBES = [("proximal", "outer"), ("proximal", "inner"), ("distal", "outer"), ("distal", "inner")]

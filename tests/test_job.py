@@ -29,7 +29,8 @@ from catr_fab.errors import DesignError, InputError
 from catr_fab.fabrication.job import plan_tube, report_rows
 from catr_fab.fabrication.machine import Machine
 from catr_fab.fabrication.pattern import PatternError, flatten, slit_centreline, slit_contour
-from catr_fab.io.gcode import program_text, write_job
+from catr_fab.io.gcode import program_text
+from catr_fab.pipeline.job_files import write_job
 from catr_fab.io.machine_toml import MachineError, load_machine, loads_machine
 
 gcodeparser = pytest.importorskip("gcodeparser")
@@ -491,7 +492,7 @@ def test_program_text_in_memory_matches_plan(paper_robot):
 
 
 def test_cutlist_carries_the_job_time_and_cost(tmp_path, paper_robot, paper_jobs):
-    from catr_fab.io.cutlist import write_cut
+    from catr_fab.pipeline.cut_files import write_cut
 
     _files, data, _plan = write_cut(paper_robot, tmp_path / "cut", formats=("dxf",))
     _d, _f, job, _prof, _mode = paper_jobs["default-outline"]

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from catr_fab.io.meshfiles import write_robot_meshes
+from catr_fab.pipeline.mesh_files import write_robot_meshes
 from catr_fab.mesh.topology import mesh_volume
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -548,7 +548,7 @@ def test_relaxation_uses_the_material_neck_as_cut(paper_robot):
 def test_outputs_have_no_nan_or_infinity(tmp_path, results):
     import json
 
-    from catr_fab.io.optimise_files import write_optimise_outputs
+    from catr_fab.pipeline.optimise_files import write_optimise_outputs
 
     def walk(x, path="summary"):
         # The summary itself, before the JSON writer turns any stray non-finite into null.

@@ -19,7 +19,8 @@ import pytest
 from catr_fab.cli import main
 from catr_fab.errors import GeometryError
 from catr_fab.fabrication import pattern
-from catr_fab.io import step, step_files
+from catr_fab.io import step
+from catr_fab.pipeline import step_files
 from catr_fab.io.design_toml import load_design
 from catr_fab.mesh import brep
 from catr_fab.mesh.brep_check import (

@@ -9,7 +9,8 @@ from dataclasses import replace
 import pytest
 from test_step import SMALL
 
-from catr_fab.io import step_cache, step_files
+from catr_fab.io import step_cache
+from catr_fab.pipeline import step_files
 from catr_fab.io.design_toml import load_design
 
 

@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 from catr_fab.fabrication import pattern
-from catr_fab.io import step_files
+from catr_fab.pipeline import step_files
 from catr_fab.mesh.assembly import assembly_placement
 
 p21 = pytest.importorskip("steputils.p21", reason="steputils (the test extra) parses the STEP text")

@@ -12,7 +12,7 @@ __all__ = ["register", "cmd_cut"]
 
 def cmd_cut(args) -> int:
     from catr_fab.fabrication.plan import FORMATS
-    from catr_fab.io.cutlist import write_cut
+    from catr_fab.pipeline.cut_files import write_cut
 
     robot = load(args)
     formats = parse_formats(args.format, FORMATS)

@@ -12,7 +12,7 @@ __all__ = ["register", "cmd_job"]
 
 def cmd_job(args) -> int:
     from catr_fab.errors import InputError
-    from catr_fab.io.gcode import write_job
+    from catr_fab.pipeline.job_files import write_job
     from catr_fab.io.machine_toml import load_machine
 
     if args.kerf is not None and not (args.kerf >= 0 and math.isfinite(args.kerf)):

@@ -11,7 +11,8 @@ __all__ = ["register", "cmd_mesh", "cmd_inspect"]
 
 
 def cmd_mesh(args) -> int:
-    from catr_fab.io.meshfiles import FORMATS, write_robot_meshes
+    from catr_fab.io.meshfiles import FORMATS
+    from catr_fab.pipeline.mesh_files import write_robot_meshes
 
     robot = load(args)
     formats = parse_formats(args.format, FORMATS)

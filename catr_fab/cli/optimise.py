@@ -11,7 +11,7 @@ __all__ = ["register", "cmd_optimise"]
 
 def cmd_optimise(args) -> int:
     """Trace the slit-design front of every segment and write the chosen design (docs/model.md §5, §8)."""
-    from catr_fab.io.optimise_files import write_optimise_outputs
+    from catr_fab.pipeline.optimise_files import write_optimise_outputs
     from catr_fab.optimise import parse_pick
     from catr_fab.validation.optimise import optimise_checked
 

@@ -10,7 +10,7 @@ __all__ = ["cmd_step", "register"]
 
 
 def cmd_step(args) -> int:
-    from catr_fab.io.step_files import write_step
+    from catr_fab.pipeline.step_files import write_step
 
     robot = load(args)
     names = tuple(f"{seg.name}-{which}.step" for seg, which, _ in robot.tubes()) + ("assembly.step",)

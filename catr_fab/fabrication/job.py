@@ -505,7 +505,7 @@ def job_summary(job: TubeJob, file: str | None = None) -> dict:
 def report_rows(summary: dict) -> list[dict]:
     """Plain rows for the report, one per tube: name, order, times (s), cut length (mm), pierces, cost.
 
-    ``summary`` is the dict :func:`catr_fab.io.gcode.write_job` returns (the ``job.json`` content).
+    ``summary`` is the dict :func:`catr_fab.pipeline.job_files.write_job` returns (the ``job.json`` content).
     """
     rows = []
     for t in summary.get("tubes", []):

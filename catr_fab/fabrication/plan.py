@@ -2,7 +2,7 @@
 
 Pure: :func:`plan_cut` builds every tube's :class:`~catr_fab.fabrication.sheet.CutSheet`
 and fabrication checks; :func:`cutlist` turns a plan into the JSON-ready cut list.  Writing the
-files is :mod:`catr_fab.io.cutlist`'s job.
+files is :mod:`catr_fab.pipeline.cut_files`'s job.
 """
 
 from __future__ import annotations

@@ -25,7 +25,7 @@ machine:
   ``ITEM_DEFINED_TRANSFORMATION``.
 
 Reading back: :func:`read_step` (OCP ``STEPControl_Reader``); tests also read every file with gmsh.
-Writing a design's files (workers, checks, the cache): :mod:`catr_fab.io.step_files`.
+Writing a design's files (workers, checks, the cache): :mod:`catr_fab.pipeline.step_files`.
 """
 
 from __future__ import annotations

@@ -54,7 +54,7 @@ STEP_CACHE_LIMIT = 2_000_000_000
 #: The modules whose source is part of the key: they make the contour, the entities and the checks.
 _CODE = ("catr_fab.fabrication.pattern", "catr_fab.fabrication.arcs", "catr_fab.design.slit_geometry",
          "catr_fab.physics.slit", "catr_fab.mesh.brep", "catr_fab.mesh.brep_segments", "catr_fab.mesh.brep_check",
-         "catr_fab.io.step", "catr_fab.io.step_replay", "catr_fab.io.step_files", "catr_fab.tolerances")
+         "catr_fab.io.step", "catr_fab.io.step_replay", "catr_fab.pipeline.step_files", "catr_fab.tolerances")
 
 #: Installed packages whose version is part of the key (OCP as either of its distributions).
 _PACKAGES = (("ocp", ("cadquery-ocp-novtk", "cadquery-ocp")), ("numpy", ("numpy",)))

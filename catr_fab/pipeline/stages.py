@@ -85,7 +85,7 @@ def stage_cut(ctx: BuildContext) -> list[Path]:
     (``"cutlist"``), the written file names (``"files"``) and each tube's
     :class:`~catr_fab.fabrication.sheet.CutSheet` (``"sheets"``, keyed ``<segment>-<tube>``).
     """
-    from catr_fab.io.cutlist import write_cut
+    from catr_fab.pipeline.cut_files import write_cut
 
     files, data, plan = write_cut(
         ctx.robot, ctx.out, formats=tuple(ctx.options.get("cut_formats") or ("dxf", "svg")),
@@ -102,7 +102,7 @@ def stage_job(ctx: BuildContext) -> list[Path]:
     The default machine profile unless ``ctx.options["machine"]`` names one; the cut mode and kerf
     follow the ``cut`` stage's options.
     """
-    from catr_fab.io.gcode import write_job
+    from catr_fab.pipeline.job_files import write_job
 
     files, data = write_job(ctx.robot, ctx.out, machine=ctx.options.get("machine"),
                             mode=ctx.options.get("cut_mode") or "outline", kerf=ctx.options.get("kerf"))
@@ -139,7 +139,7 @@ def stage_step(ctx: BuildContext) -> list[Path]:
     if not ctx.options.get("step"):
         ctx.results["step"] = None
         return []
-    from catr_fab.io.step_files import write_step
+    from catr_fab.pipeline.step_files import write_step
 
     files, data = write_step(ctx.robot, ctx.out, check=True, assembly=True, cache=ctx.options.get("step_cache", True),
                              workers=int(ctx.options.get("mesh_workers", 2)), durable=False)
@@ -265,7 +265,7 @@ def stage_optimise(ctx: BuildContext) -> list[Path]:
     holds the summary, the infeasibility reason (or ``None``) and the material used.
     """
     from catr_fab.errors import InputError
-    from catr_fab.io.optimise_files import write_optimise_outputs
+    from catr_fab.pipeline.optimise_files import write_optimise_outputs
     from catr_fab.validation.optimise import optimise_checked
 
     infeasible = None
@@ -388,7 +388,8 @@ def stage_mesh(ctx: BuildContext) -> list[Path]:
     ``ctx.results["mesh"]`` holds the summary (with seconds) and the
     :class:`~catr_fab.mesh.build.TubeMesh` objects (``"meshes"``) for inspection.
     """
-    from catr_fab.io.meshfiles import FORMATS, write_robot_meshes
+    from catr_fab.io.meshfiles import FORMATS
+    from catr_fab.pipeline.mesh_files import write_robot_meshes
 
     files, meshes, summary = write_robot_meshes(
         ctx.robot, ctx.out, formats=tuple(ctx.options.get("mesh_formats") or FORMATS),

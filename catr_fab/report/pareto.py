@@ -58,7 +58,7 @@ def front_figure(result, fmt: str = "svg") -> bytes:
 
 def front_files(result, png: bool = True) -> dict[str, bytes]:
     """The plot files of an optimiser run, ``{"front.svg": …, "front.png": …}`` (PNG optional),
-    for :func:`catr_fab.io.optimise_files.write_optimise_outputs`."""
+    for :func:`catr_fab.pipeline.optimise_files.write_optimise_outputs`."""
     out = {"front.svg": front_figure(result, "svg")}
     if png:
         out["front.png"] = front_figure(result, "png")
