@@ -151,9 +151,10 @@ def test_no_import_cycle():
     assert cycles == [], "import cycles:\n" + "\n".join(cycles)
 
 
-def test_optimiser_draws_nothing():
-    text = "\n".join(p.read_text("utf-8") for p in (PACKAGE / "optimise").rglob("*.py"))
-    assert "matplotlib" not in text
+def test_only_the_report_draws():
+    """matplotlib is imported in report/'s drawing modules only (docs/architecture.md)."""
+    drawing = sorted(str(p.relative_to(PACKAGE)) for p in PACKAGE.rglob("*.py") if "import matplotlib" in p.read_text("utf-8"))
+    assert drawing and all(d.startswith("report/") for d in drawing), drawing
 
 
 def test_no_module_imports_another_modules_private_names():

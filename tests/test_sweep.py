@@ -33,7 +33,7 @@ from catr_fab.physics.sections import neutral_offset
 from catr_fab.sweep import run as sweep_run
 from catr_fab.sweep.design import lhs_unit, points
 from catr_fab.sweep.evaluate import base_of, evaluate, sample_robot
-from catr_fab.sweep.figures import report_section
+from catr_fab.report.sweep_figures import report_section
 from catr_fab.sweep.rows import format_values, sci12
 from catr_fab.pipeline.sweep_files import write_outputs
 from catr_fab.sweep.run import make_plan, run_plan

@@ -102,6 +102,12 @@ def stiffness_report(robot: Robot, level: str = "default", cache_dir=None, progr
     from catr_fab.physics.fe.summary import stiffness_json
     from catr_fab.validation.fe_comparison import report_data
 
+    from catr_fab.report.fe_figures import strain_map_svg
+
     recs = stiffness_records(robot, level, cache_dir, progress)
-    return report_data(robot, stiffness_json(robot, recs, level), {n: r["_map"] for n, r in recs.items()},
-                       table_iv=is_bench_segment(robot.segments[0]))
+    data = report_data(robot, stiffness_json(robot, recs, level), table_iv=is_bench_segment(robot.segments[0]))
+    pic = data["strain_map"]
+    tube = next(t for t in data["tubes"] if t["name"] == pic["tube"])
+    svg = strain_map_svg(recs[pic["tube"]]["_map"], tube, pic["kappa"], pic["limit"], pic["title"])
+    data["strain_map"] = {"tube": pic["tube"], "kappa": pic["kappa"], "svg": svg}
+    return data

@@ -23,7 +23,7 @@ def write_outputs(result: SweepResult, out_dir: str | Path, svg: bool = True) ->
     summary = summarise(result)
     files = [write_bytes(out / "sweep.csv", result.csv)]
     if svg:
-        from catr_fab.sweep.figures import report_section
+        from catr_fab.report.sweep_figures import report_section
 
         files.append(write_text(out / "sweep.svg", report_section(summary)[1]))
     else:

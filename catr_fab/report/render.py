@@ -125,7 +125,7 @@ def _tolerance_context(summary) -> dict | None:
     """Yield, lock-angle percentiles, failing rules and the sensitivity ranking of the tolerance sweep."""
     if not summary:
         return None
-    from catr_fab.sweep.figures import report_section
+    from catr_fab.report.sweep_figures import report_section
 
     data, svg = report_section(summary)
     return {**data, "svg": _inline_svg(svg, "tolerance")}

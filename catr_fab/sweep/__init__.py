@@ -3,7 +3,7 @@
 :mod:`~catr_fab.sweep.tolerance` (what varies on a cut tube), :mod:`~catr_fab.sweep.design`
 (grids and Latin hypercubes), :mod:`~catr_fab.sweep.evaluate` (the vectorised model and rules),
 :mod:`~catr_fab.sweep.run` (chunks, schedulers, the summary), :mod:`~catr_fab.sweep.stats`
-(percentiles, sensitivities), :mod:`~catr_fab.sweep.figures` (the report section).
+(percentiles, sensitivities); the report section is drawn by :mod:`~catr_fab.report.sweep_figures`.
 """
 
 from catr_fab.sweep.run import (

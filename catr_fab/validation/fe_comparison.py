@@ -1,8 +1,7 @@
-"""What the design report shows about the FE stiffness (docs/stiffness.md §7): plain data and one SVG.
+"""What the design report shows about the FE stiffness (docs/stiffness.md §7), as plain data.
 
-Nothing here solves anything: it reads the ``stiffness`` result (docs/model.md §8) and the strain
-map of the finest mesh, and sets them beside the closed forms, the paper's bench data and the
-material limits.
+Nothing here solves or draws anything: it reads the ``stiffness`` result (docs/model.md §8) and
+sets it beside the closed forms, the paper's bench data and the material limits.
 
 * the strain check at each lock, push and pull: FE peak strain beside the uniform-curvature bound
   of docs/model.md §3.5, against the tube's material limit;
@@ -10,12 +9,12 @@ material limits.
   FE ``EI`` (no fitting), beside the measurements, the paper's reading ``E (I_o + I_i)`` with the
   lateral ``I``, and the ``EI`` fitted to Table IV itself; the rms error of each;
 * the actuator force to reach each lock, beside the paper's force gauge range;
-* the convergence table of each tube and the strain map of the cell that strains most.
+* the convergence table of each tube, and which cell's strain map to show (the tube that strains
+  most at its push lock; :mod:`catr_fab.report.fe_figures` draws it).
 """
 
 from __future__ import annotations
 
-import io
 import math
 
 import numpy as np
@@ -26,7 +25,7 @@ from catr_fab.physics.statics import SegmentStatics
 from catr_fab.validation.table_iv import TABLE_IV, TABLE_IV_EI_FIT, table_iv_fast
 from catr_fab.validation.paper import FORCE_GAUGE_RANGE_N
 
-__all__ = ["strain_checks", "table_iv_columns", "lock_forces", "convergence_table", "strain_map_svg",
+__all__ = ["strain_checks", "table_iv_columns", "lock_forces", "convergence_table", 
            "report_data"]
 
 
@@ -114,65 +113,10 @@ def convergence_table(result: dict) -> list[dict]:
     return out
 
 
-def _mpl():
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    matplotlib.rcParams.update({"svg.hashsalt": "catr-fab", "svg.fonttype": "none", "font.size": 8})
-    return plt
-
-
-def strain_map_svg(strain_map: dict, tube: dict, kappa: float, limit: float, title: str) -> str:
-    """SVG of the equivalent strain over one cell, unrolled, at curvature ``kappa`` (1/mm).
-
-    ``strain_map``: the finest mesh's ``u, v, triangles, value`` (strain per unit curvature, the
-    largest through the wall) of the half cell; it is mirrored about the spine centre to show the
-    whole circumference, spine in the middle.  A second panel zooms on the peak; the white line
-    is the material limit ``limit``.  Deterministic (fixed hash salt, no date).
-    """
-    plt = _mpl()
-    from matplotlib.tri import Triangulation
-
-    u, v, tri = np.asarray(strain_map["u"]), np.asarray(strain_map["v"]), np.asarray(strain_map["triangles"])
-    val = np.asarray(strain_map["value"]) * kappa * 100.0
-    n = len(u)
-    U = np.concatenate([u, -u])
-    V = np.concatenate([v, v])
-    T = np.vstack([tri, tri[:, [0, 2, 1]] + n])
-    Z = np.concatenate([val, val])
-    tr = Triangulation(U, V, T)
-    fig, (ax, az) = plt.subplots(1, 2, figsize=(7.2, 2.7), gridspec_kw={"width_ratios": [3.2, 1]},
-                                 layout="constrained")
-    vmax = float(Z.max())
-    pk = tube["peak"]
-    for a in (ax, az):
-        pc = a.tripcolor(tr, Z, shading="gouraud", cmap="viridis", vmin=0.0, vmax=vmax, rasterized=True)
-        if 0.0 < limit * 100.0 < vmax:
-            a.tricontour(tr, Z, levels=[limit * 100.0], colors="white", linewidths=0.8)
-        a.plot([pk["u"], -pk["u"]], [pk["v"], pk["v"]], "r+", ms=8)
-        a.set_aspect("equal")
-    v0, v1 = float(v.min()), float(v.max())
-    half = 0.3 * (v1 - v0)
-    az.set_xlim(pk["u"] - half, pk["u"] + half)
-    az.set_ylim(max(v0, pk["v"] - half), min(v1, pk["v"] + half))
-    ax.set_xlabel("u (mm): arc length on the outer surface from the spine centre")
-    ax.set_ylabel("v (mm): axial")
-    az.set_xlabel(f"zoom: peak at the {pk['feature']}, {pk['surface']} surface")
-    fig.suptitle(title, fontsize=8)
-    fig.colorbar(pc, ax=[ax, az], label="equivalent strain (%)", shrink=0.9)
-    buf = io.StringIO()
-    fig.savefig(buf, format="svg", dpi=150, metadata={"Date": None, "Creator": "catr_fab"})
-    plt.close(fig)
-    text = buf.getvalue()
-    return text[text.find("<svg"):]
-
-
-def report_data(robot: Robot, result: dict, maps: dict[str, dict], *, table_iv: bool = True) -> dict:
+def report_data(robot: Robot, result: dict, *, table_iv: bool = True) -> dict:
     """Everything the report's stiffness section shows (see the module docstring).
 
-    ``result``: the ``stiffness`` JSON of all tubes; ``maps``: the strain maps by tube name.
+    ``result``: the ``stiffness`` JSON of all tubes.
     ``table_iv``: whether the first segment is the one Table IV measured (else that key is ``None``).
     The picture is of the tube whose FE strain at its segment's push lock is largest.
     """
@@ -197,5 +141,6 @@ def report_data(robot: Robot, result: dict, maps: dict[str, dict], *, table_iv: 
         "strain_checks": checks,
         "table_iv": table_iv_columns(robot, result) if table_iv else None,
         "forces": lock_forces(result),
-        "strain_map": {"tube": name, "kappa": kappa, "svg": strain_map_svg(maps[name], tube, kappa, worst["limit"], title)},
+        # what the picture shows; :mod:`catr_fab.report.fe_figures` draws it from that tube's strain map
+        "strain_map": {"tube": name, "kappa": kappa, "limit": worst["limit"], "title": title},
     }
