@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Callable
 
 from catr_fab.design.model import Robot
-from catr_fab.io.atomic import UMASK
+from catr_fab.io.atomic import UMASK, write_text
 from catr_fab.pipeline.stages import (  # noqa: F401 - re-exported: the stage functions and their context
     BuildContext,
     json_text,
@@ -289,7 +289,7 @@ def run_build(robot: Robot, dest: Path, options: dict | None = None, progress=No
                       for p in files],
             "resolved_design": dumps_design(robot),
         }
-        (tmp / "manifest.json").write_bytes(json_text(manifest).encode("utf-8"))
+        write_text(tmp / "manifest.json", json_text(manifest), durable=False)
         # mkdtemp creates 0700; a build output is an ordinary folder (0777 minus the umask).
         os.chmod(tmp, 0o777 & ~UMASK)
         # Swap: move the old output aside, move the new one in, then delete the old one.

@@ -43,10 +43,7 @@ def write_robot_meshes(robot, out: str | Path, *, formats=FORMATS, chord: float 
     out.mkdir(parents=True, exist_ok=True)
 
     def put(path: Path, data: bytes) -> Path:
-        if durable:
-            return write_bytes(path, data)
-        path.write_bytes(data)
-        return path
+        return write_bytes(path, data, durable)
 
     def one(seg, which):
         t = time.perf_counter()

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from catr_fab.design.model import Robot
+from catr_fab.io.atomic import write_text
 from catr_fab.io.jsonio import dumps
 
 __all__ = ["BuildContext", "json_text", "stage_stiffness", "stage_step", "stage_tolerance", "BUILD_SWEEP_SAMPLES", "stage_job", "specimen", "SPECIMEN_SLITS", "stage_pictures", "PICTURE_CHORD", "stage_analyse", "stage_kinematics", "stage_cut", "stage_verification", "stage_optimise", "stage_ik", "stage_report_parts", "stage_report", "stage_mesh", "stage_inspect", "stage_inspection", "OPTIMISE_FALLBACK_MATERIALS", "BUILD_FRONT", "IK_LINE"]
@@ -42,8 +43,8 @@ def stage_analyse(ctx: BuildContext) -> list[Path]:
     result = analyse(ctx.robot, extra_checks=fabrication_checks(ctx.robot))
     ctx.results["analyse"] = result
     ctx.results["paper"] = table3_residuals()
-    (ctx.out / "analysis.json").write_bytes(json_text(result).encode("utf-8"))
-    (ctx.out / "design.toml").write_bytes(dumps_design(ctx.robot).encode("utf-8"))
+    write_text(ctx.out / "analysis.json", json_text(result), durable=False)
+    write_text(ctx.out / "design.toml", dumps_design(ctx.robot), durable=False)
     return [ctx.out / "analysis.json", ctx.out / "design.toml"]
 
 
@@ -73,7 +74,7 @@ def stage_kinematics(ctx: BuildContext) -> list[Path]:
             "chain": "T_z(q) R_z(alpha) T_x(r) R_y(theta) T_x(-r) R_z(-alpha), r = L_b/theta (docs/model.md §6)",
         },
     }
-    (ctx.out / "kinematics.json").write_bytes(json_text(data).encode("utf-8"))
+    write_text(ctx.out / "kinematics.json", json_text(data), durable=False)
     return [ctx.out / "kinematics.json"]
 
 
@@ -169,7 +170,6 @@ def stage_stiffness(ctx: BuildContext) -> list[Path]:
     the cache (≈ 0.5 s with the report's data); the first build of a design solves (≈ 45 s for the
     paper's four tubes at the default level).
     """
-    from catr_fab.io.atomic import write_text
     from catr_fab.pipeline.fe_runs import stiffness_report
 
     report = stiffness_report(ctx.robot, ctx.options.get("stiffness_level", "default"),
@@ -190,7 +190,6 @@ def stage_verification(ctx: BuildContext) -> list[Path]:
     samples; the converged two-method study is in benchmarks/README.md) and
     ``ctx.results["statics"]`` Table IV beside the force-held model with the calibrated ``EI``.
     """
-    from catr_fab.io.atomic import write_text
     from catr_fab.io.csvio import write_rows
     from catr_fab.kinematics.fk import RobotModel
     from catr_fab.validation.table_iv import TABLE_IV_EI_FIT, table_iv_fast, table_iv_models
@@ -305,7 +304,6 @@ def stage_ik(ctx: BuildContext) -> list[Path]:
     import numpy as np
 
     from catr_fab.kinematics.ik import FastIK, line_path
-    from catr_fab.io.atomic import write_text
     from catr_fab.kinematics.fk import RobotModel
 
     model = RobotModel.from_design(ctx.robot)
@@ -374,7 +372,7 @@ def stage_report(ctx: BuildContext) -> list[Path]:
     from catr_fab.report.result import BuildResult
 
     html = render_report(BuildResult.from_results(ctx.robot, ctx.results))
-    (ctx.out / "report.html").write_bytes(html.encode("utf-8"))
+    write_text(ctx.out / "report.html", html, durable=False)
     return [ctx.out / "report.html"]
 
 
@@ -476,7 +474,6 @@ def stage_inspection(ctx: BuildContext) -> list[Path]:
     """``inspection.json``: the ``inspect`` stage's mesh checks with the STEP solids' checks
     (``step`` stage, when it ran).  A final stage: the two run in different processes.  Nothing
     when the ``inspect`` stage did not run."""
-    from catr_fab.io.atomic import write_text
 
     if ctx.results.get("inspect") is None:
         return []

@@ -62,15 +62,11 @@ def _map(jobs, workers: int):
 def _write_chunks(path: Path, chunks, durable: bool) -> Path:
     """Write ASCII ``chunks`` to ``path`` without joining them (an assembly can be 100s of MB).
 
-    ``durable``: atomically (:func:`catr_fab.io.atomic.write_chunks`); else straight to ``path``.
+    ``durable``: atomically; else straight to ``path`` (:func:`catr_fab.io.atomic.write_chunks`).
     """
-    if not durable:
-        with open(path, "w", encoding="ascii", newline="\n") as fh:
-            fh.writelines(chunks)
-        return path
     from catr_fab.io.atomic import write_chunks
 
-    return write_chunks(path, (c.encode("ascii") for c in chunks))
+    return write_chunks(path, (c.encode("ascii") for c in chunks), durable)
 
 
 def write_step(robot, out: str | Path, *, check: bool = True, assembly: bool = True, workers: int = 2,
