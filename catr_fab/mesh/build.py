@@ -458,13 +458,9 @@ def build_tube_mesh(R_o: float, R_i: float, length: float, pattern_start: float,
     faces.append(np.column_stack([ot, otn, itn]))
     F = np.concatenate(faces).astype(np.int64)
 
-    # --- 3D vertices: outer then inner, same directions (radial cuts).  A vertex on a column
-    # line lies on the circle; one between two column lines (a slit-outline vertex) lies on the
-    # chord between them, at the same fraction of the way: the mesh is exactly the plate drawn
-    # on the faceted cylinders, every column a plane, and mesh.facets has its section
-    # integrals and volume in closed form (docs/model.md §4.5).  (On the circle instead, each
-    # such vertex bulged its facet by up to a chord and the volume differed from any closed
-    # form by up to 1.3e-4.)
+    # --- 3D vertices: outer then inner, same directions (radial cuts).  On a column line a vertex
+    # lies on the circle, between two (a slit-outline vertex) on their chord at the same fraction:
+    # the mesh is exactly the plate on the faceted cylinders (docs/model.md §4.5).
     u = uz[:, 0]
     j = np.clip(np.searchsorted(cols, u, side="right") - 1, 0, M - 1)
     ua, ub = cols[j], cols[j + 1]

@@ -397,7 +397,10 @@ def slice_moments(vertices: np.ndarray, faces: np.ndarray, z: float, *, _index: 
     continuous in ``z`` away from horizontal faces); the height used is returned as ``z``.
     """
     X = _index if _index is not None else _Indexed.of(vertices, faces)
-    zg, rings = _slice(X, z)
+    return _ring_moments(*_slice(X, z))
+
+
+def _ring_moments(zg: float, rings) -> dict:
     pm = polygon_moments(rings)
     return {"z": zg, "area": pm.area, "I": (pm.I_xx + pm.I_yy) / 2.0, "I_x": pm.I_yy, "I_y": pm.I_xx}
 
@@ -485,9 +488,8 @@ def inspect_mesh(vertices: np.ndarray, faces: np.ndarray, reference: TubeReferen
     X = _Indexed.of(V, F)
     zmin, zmax = float(V[:, 2].min()), float(V[:, 2].max())
     rigid_z = reference.rigid_z if reference is not None else (zmin + zmax) / 2.0
-    z_ann, rings = _slice(X, rigid_z)
-    pm = polygon_moments(rings)
-    ann = {"z": z_ann, "area": pm.area, "I": (pm.I_xx + pm.I_yy) / 2.0, "I_x": pm.I_yy, "I_y": pm.I_xx}
+    z_ann, rings = _slice(X, rigid_z)     # the rings too: the faceted reference reads its corners
+    ann = _ring_moments(z_ann, rings)
     out["sections"]["annulus"] = {"I": ann["I"]}
     details["annulus_slice"] = {"z": ann["z"], "area": ann["area"], "I_x": ann["I_x"], "I_y": ann["I_y"]}
     if reference is None:

@@ -195,7 +195,6 @@ def _mesh_context(insp, views_svg: str | None) -> dict | None:
         return [{"name": name, "watertight": r["watertight"], "genus": r["genus"],
                  "expected_genus": r["analytic"].get("genus"), "triangles": r.get("mesh", {}).get("triangles"),
                  "segments_per_turn": r.get("mesh", {}).get("segments_per_turn"),
-                 "chord": (r.get("reference") or {}).get("chord"),
                  "rel": r["relative_error"], "passed": r.get("passed")} for name, r in tubes.items()]
 
     conv = insp.get("convergence")
