@@ -157,6 +157,18 @@ def test_only_the_report_draws():
     assert drawing and all(d.startswith("report/") for d in drawing), drawing
 
 
+#: What the report may read: the design's types, the check levels, the paper's published numbers
+#: and its own drawing modules; the numbers it draws come computed from the build's stages.
+REPORT_READS = ("catr_fab.design.model", "catr_fab.check", "catr_fab.validation.paper", "catr_fab.report")
+
+
+def test_the_report_renders_and_computes_nothing():
+    """report/ imports no model, solver or geometry code: it draws what the stages computed (docs/architecture.md)."""
+    bad = [f"{a} -> {b}" for a, b in _layered_edges() if _concern(a) == "report"
+           and not any(b == r or b.startswith(r + ".") for r in REPORT_READS)]
+    assert not bad, "\n".join(bad)
+
+
 def test_no_module_imports_another_modules_private_names():
     modules = _modules()
     bad = []

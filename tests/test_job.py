@@ -26,7 +26,8 @@ from hypothesis import strategies as st
 from catr_fab import cli
 from catr_fab.design.model import Robot
 from catr_fab.errors import DesignError, InputError
-from catr_fab.fabrication.job import plan_tube, report_rows
+from catr_fab.fabrication.job import plan_tube
+from catr_fab.report.render import job_rows
 from catr_fab.fabrication.machine import Machine
 from catr_fab.fabrication.pattern import PatternError, flatten, slit_centreline, slit_contour
 from catr_fab.io.gcode import program_text
@@ -377,7 +378,7 @@ def test_second_profile_words(paper_jobs):
 
 def test_paper_times_are_reported(paper_jobs, paper_robot):
     _d, _files, data, _prof, _mode = paper_jobs["default-outline"]
-    rows = report_rows(data)
+    rows = job_rows(data)
     assert [r["name"] for r in rows] == [f"{seg.name}-{w}" for seg, w, _t in paper_robot.tubes()]
     for r, t in zip(rows, data["tubes"]):
         assert r["total_seconds"] == t["total_seconds"] > r["laser_on_seconds"] > 0

@@ -53,7 +53,7 @@ from catr_fab.fabrication.pattern import (PatternError, flatten, slit_centreline
 from catr_fab.fabrication.machine import Machine
 from catr_fab.fabrication.sheet import cut_sheet
 
-__all__ = ["Run", "TubeJob", "plan_tube", "plan_job", "job_summary", "report_rows", "OPERATOR_SETS"]
+__all__ = ["Run", "TubeJob", "plan_tube", "plan_job", "job_summary", "OPERATOR_SETS"]
 
 #: Share of a plateau's half-length a lead-in may use, so it keeps clear of the corners.
 LEAD_PLATEAU_SHARE = 0.9
@@ -500,17 +500,3 @@ def job_summary(job: TubeJob, file: str | None = None) -> dict:
         "currency": m.currency if cost is not None else None,
         "rules": list(job.rules),
     }
-
-
-def report_rows(summary: dict) -> list[dict]:
-    """Plain rows for the report, one per tube: name, order, times (s), cut length (mm), pierces, cost.
-
-    ``summary`` is the dict :func:`catr_fab.pipeline.job_files.write_job` returns (the ``job.json`` content).
-    """
-    rows = []
-    for t in summary.get("tubes", []):
-        rows.append({"name": t["name"], "file": t["file"], "mode": t["mode"], "kerf": t["kerf"],
-                     "order": t["order_text"], "pierces": t["pierces"], "cut_length": t["cut_length"],
-                     "laser_on_seconds": t["laser_on_seconds"], "rapid_seconds": t["seconds"]["rapid"],
-                     "total_seconds": t["total_seconds"], "cost": t["cost"], "currency": t["currency"]})
-    return rows

@@ -51,6 +51,7 @@ __all__ = [
     "segment_states",
     "saturate_rows",
     "forward",
+    "backbone",
     "ACTUATION_COLUMNS",
 ]
 
@@ -283,3 +284,25 @@ def forward(model: RobotModel, A) -> Poses:
         p_tot = p_tot + np.einsum("mij,mj->mi", R_tot, p)
         R_tot = np.einsum("mij,mjk->mik", R_tot, R)
     return Poses(positions=p_tot, rotations=R_tot, locked=locked.any(axis=1))
+
+
+def backbone(model: RobotModel, row, samples_per_segment: int = 24) -> tuple[np.ndarray, np.ndarray]:
+    """Backbone points ``(m, 3)`` and frames ``(m, 3, 3)`` of the robot for one actuation row.
+
+    Each segment is sampled by evaluating its transform (docs/model.md §6 chain) at fractions ``s``
+    of its arc (``theta s``, ``L_b s``), after its straight advance ``q``; ``D_p`` is saturated at
+    the locks as in :func:`forward`.  ``m = 1 + samples_per_segment × segments``.
+    """
+    states = segment_states(model, np.asarray(row, dtype=float)[None, :])
+    R_tot = np.eye(3)
+    p_tot = np.zeros(3)
+    pts, frames = [p_tot], [R_tot]
+    s = np.linspace(0.0, 1.0, samples_per_segment)
+    for q, theta, alpha, L_b in states:
+        R, p = segment_transform(np.full_like(s, q[0]), theta[0] * s, np.full_like(s, alpha[0]), L_b[0] * s)
+        seg_pts = p_tot + np.einsum("ij,mj->mi", R_tot, p)
+        seg_frames = np.einsum("ij,mjk->mik", R_tot, R)
+        pts.extend(seg_pts)
+        frames.extend(seg_frames)
+        p_tot, R_tot = seg_pts[-1], seg_frames[-1]
+    return np.array(pts), np.array(frames)

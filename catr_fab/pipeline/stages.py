@@ -75,7 +75,39 @@ def stage_kinematics(ctx: BuildContext) -> list[Path]:
         },
     }
     write_text(ctx.out / "kinematics.json", json_text(data), durable=False)
+    ctx.results["kinematics"] = _kinematics_figure_data(ctx.robot, model, ctx.results["analyse"])
     return [ctx.out / "kinematics.json"]
+
+
+def _kinematics_figure_data(robot: Robot, model, analysis) -> dict:
+    """What the report's bending figures draw: θ(D_p) per segment (Eq. 3 with the locks, docs/model.md
+    §3.4) and the backbone of the robot straight, pushed and pulled as far as it goes (the lock
+    or the stroke, whichever comes first, every segment in the plane ``theta_M = 0``)."""
+    import numpy as np
+
+    from catr_fab.kinematics.fk import backbone
+    from catr_fab.physics.kinetostatics import arc, saturate
+
+    curves = []
+    pull, push, straight = [], [], []
+    for seg, a in zip(robot.segments, analysis["segments"]):
+        lo, hi = seg.stroke
+        locks = a["locks"]
+        dmax = max(abs(locks["push"]["Dp"]), abs(locks["pull"]["Dp"]), abs(lo), abs(hi))
+        dp = np.linspace(-dmax, dmax, 401)
+        bounded = saturate(dp, locks["pull"]["Dp"], locks["push"]["Dp"])[0]
+        curves.append({"name": seg.name, "stroke": seg.stroke, "Dp": dp,
+                       "theta_free": np.sign(dp) * arc(dp, 0.0, a["d_o"], a["d_i"], seg.length).theta,
+                       "theta_bounded": np.sign(bounded) * arc(bounded, 0.0, a["d_o"], a["d_i"], seg.length).theta,
+                       "in_stroke": (dp >= lo) & (dp <= hi),
+                       "theta_push": locks["push"]["theta"], "theta_pull": locks["pull"]["theta"]})
+        q = seg.translation[1]
+        pull += [q, locks["pull"]["Dp_reachable"], 0.0]
+        push += [q, locks["push"]["Dp_reachable"], 0.0]
+        straight += [q, 0.0, 0.0]
+    states = [("straight", straight), ("pushed to the push limit", push), ("pulled to the pull limit", pull)]
+    return {"theta_curves": curves,
+            "assembly": [(title, backbone(model, np.array(row))[0]) for title, row in states]}
 
 
 def stage_cut(ctx: BuildContext) -> list[Path]:
@@ -84,8 +116,10 @@ def stage_cut(ctx: BuildContext) -> list[Path]:
     Options (all optional): ``cut_mode`` (``outline``), ``kerf`` (mm), ``rotary`` (False),
     ``cut_formats`` (``("dxf", "svg")``).  ``ctx.results["cut"]`` holds the cut-list dict
     (``"cutlist"``), the written file names (``"files"``) and each tube's
-    :class:`~catr_fab.fabrication.sheet.CutSheet` (``"sheets"``, keyed ``<segment>-<tube>``).
+    :class:`~catr_fab.fabrication.sheet.CutSheet` (``"sheets"``, keyed ``<segment>-<tube>``), its SVG
+    text (``"sheet_svgs"``) and the data of the report's slit close-up (``"closeups"``).
     """
+    from catr_fab.io.svg import svg_text
     from catr_fab.pipeline.cut_files import write_cut
 
     files, data, plan = write_cut(
@@ -93,8 +127,28 @@ def stage_cut(ctx: BuildContext) -> list[Path]:
         mode=ctx.options.get("cut_mode") or "outline", kerf=ctx.options.get("kerf"),
         rotary=bool(ctx.options.get("rotary", False)))
     ctx.results["cut"] = {"cutlist": data, "files": [f.name for f in files],
-                          "sheets": {t.sheet.name: t.sheet for t in plan.tubes}}
+                          "sheets": {t.sheet.name: t.sheet for t in plan.tubes},
+                          "sheet_svgs": {t.sheet.name: svg_text(t.sheet) for t in plan.tubes},
+                          "closeups": {f"{seg.name}-{which}": _slit_closeup(tube, seg.length)
+                                       for seg, which, tube in ctx.robot.tubes()}}
     return files
+
+
+#: The slits a report close-up shows, and the chord (mm) their arcs are flattened to there.
+CLOSEUP_SLITS = (0, 1)
+CLOSEUP_CHORD = 1e-4
+
+
+def _slit_closeup(tube, length: float) -> dict:
+    """The real removed regions of a tube's first slits, slit 0's centreline and the wave placement
+    (docs/model.md §4), for the report's dimensioned close-up."""
+    import numpy as np
+
+    from catr_fab.fabrication.pattern import slit_centreline, slit_region, wave
+
+    return {"wave": wave(tube, length), "centreline": slit_centreline(tube, length, 0),
+            "regions": [np.column_stack(slit_region(tube, length, k, chord=CLOSEUP_CHORD).exterior.xy)
+                        for k in CLOSEUP_SLITS]}
 
 
 def stage_job(ctx: BuildContext) -> list[Path]:
@@ -304,7 +358,7 @@ def stage_ik(ctx: BuildContext) -> list[Path]:
     import numpy as np
 
     from catr_fab.kinematics.ik import FastIK, line_path
-    from catr_fab.kinematics.fk import RobotModel
+    from catr_fab.kinematics.fk import RobotModel, backbone
 
     model = RobotModel.from_design(ctx.robot)
     solver = FastIK(model)
@@ -322,7 +376,8 @@ def stage_ik(ctx: BuildContext) -> list[Path]:
     for row in data["solutions"]:
         row.pop("seconds", None)
     ctx.results["ik"] = {
-        "targets": targets, "solutions": warm.A, "position_error_max": float(np.max(warm.position_error)),
+        "targets": targets, "solutions": warm.A, "backbones": [backbone(model, A)[0] for A in warm.A],
+        "position_error_max": float(np.max(warm.position_error)),
         "reachable": bool(np.all(warm.reachable)),
         "seconds_warm_median": float(np.median(warm.seconds)),
         "seconds_cold_median": float(np.median(cold.seconds)),

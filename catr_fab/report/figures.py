@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-__all__ = ["svg_of", "new_figure", "theta_vs_dp", "backbone", "bent_assembly", "slit_closeup", "slit_closeups",
+__all__ = ["svg_of", "new_figure", "theta_vs_dp", "bent_assembly", "slit_closeups",
            "sweep_paths", "workspace_projections", "ik_path", "tube_views"]
 
 
@@ -54,31 +54,25 @@ def svg_of(fig, dpi: float = 100) -> str:
     return text[start:] if start >= 0 else text
 
 
-def theta_vs_dp(segments: list[dict]) -> str:
+def theta_vs_dp(curves: list[dict]) -> str:
     """Bending angle vs push/pull distance per segment (Eq. 3), flat beyond the locks (docs/model.md §3.4).
 
-    ``segments``: dicts with ``name``, ``d_o``, ``d_i``, ``stroke`` and ``locks`` (the
-    ``analyse`` locks: ``push``/``pull`` with ``theta`` and ``Dp``).
+    ``curves``: the ``kinematics`` stage's ``theta_curves``, one dict per segment with ``name``,
+    ``stroke``, ``Dp`` (mm), ``theta_free`` and ``theta_bounded`` (signed rad, + pushed),
+    ``in_stroke`` (mask) and the lock angles ``theta_push``, ``theta_pull`` (rad).
     """
     fig = new_figure(6.4, 3.4)
     ax = fig.add_subplot(1, 1, 1)
     colors = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd"]
-    for k, s in enumerate(segments):
+    for k, s in enumerate(curves):
         c = colors[k % len(colors)]
-        dd = s["d_o"] + s["d_i"]
-        lo, hi = s["stroke"]
-        push, pull = s["locks"]["push"], s["locks"]["pull"]
-        dmax = max(abs(push["Dp"]), abs(pull["Dp"]), abs(lo), abs(hi))
-        dp = np.linspace(-dmax, dmax, 401)
-        # Signed angle: + pushed (toward the outer spine), - pulled.
-        ax.plot(dp, np.degrees(dp / dd), color=c, lw=0.8, ls=":", label=f"{s['name']}: Eq. 3 without locks")
-        locked = np.clip(dp, pull["Dp"], push["Dp"])
-        in_stroke = (dp >= lo) & (dp <= hi)
-        ax.plot(dp[in_stroke], np.degrees(locked / dd)[in_stroke], color=c, lw=2,
+        dp, in_stroke = s["Dp"], s["in_stroke"]
+        ax.plot(dp, np.degrees(s["theta_free"]), color=c, lw=0.8, ls=":", label=f"{s['name']}: Eq. 3 without locks")
+        ax.plot(dp[in_stroke], np.degrees(s["theta_bounded"])[in_stroke], color=c, lw=2,
                 label=f"{s['name']}: within the stroke, flat beyond a lock")
-        ax.axhline(math.degrees(push["theta"]), color=c, lw=0.6, ls="--")
-        ax.axhline(-math.degrees(pull["theta"]), color=c, lw=0.6, ls="--")
-    lo, hi = segments[0]["stroke"]
+        ax.axhline(math.degrees(s["theta_push"]), color=c, lw=0.6, ls="--")
+        ax.axhline(-math.degrees(s["theta_pull"]), color=c, lw=0.6, ls="--")
+    lo, hi = curves[0]["stroke"]
     ax.axvspan(lo, hi, color="0.9", zorder=-1, label="stroke")
     ax.set_xlabel("D_p (mm)  — push > 0, pull < 0")
     ax.set_ylabel("bending angle (°), + toward outer spine")
@@ -86,44 +80,22 @@ def theta_vs_dp(segments: list[dict]) -> str:
     return svg_of(fig)
 
 
-def backbone(model, row: np.ndarray, samples_per_segment: int = 24):
-    """Backbone points ``(m, 3)`` and frames ``(m, 3, 3)`` of a robot for one actuation row.
+def bent_assembly(states: list[tuple[str, np.ndarray]], n_segments: int, radius: float) -> str:
+    """One 3D picture of the robot in several states (e.g. straight, pushed, pulled).
 
-    Each segment is sampled by evaluating its transform (docs/model.md §6 chain) at fractions ``s`` of
-    its arc (``theta s``, ``L_b s``), after its straight advance ``q``.
-    """
-    from catr_fab.kinematics.fk import segment_states, segment_transform
-
-    states = segment_states(model, np.asarray(row, dtype=float)[None, :])
-    R_tot = np.eye(3)
-    p_tot = np.zeros(3)
-    pts, frames = [p_tot], [R_tot]
-    s = np.linspace(0.0, 1.0, samples_per_segment)
-    for q, theta, alpha, L_b in states:
-        R, p = segment_transform(np.full_like(s, q[0]), theta[0] * s, np.full_like(s, alpha[0]), L_b[0] * s)
-        seg_pts = p_tot + np.einsum("ij,mj->mi", R_tot, p)
-        seg_frames = np.einsum("ij,mjk->mik", R_tot, R)
-        pts.extend(seg_pts)
-        frames.extend(seg_frames)
-        p_tot, R_tot = seg_pts[-1], seg_frames[-1]
-    return np.array(pts), np.array(frames)
-
-
-def bent_assembly(model, rows: list[tuple[str, np.ndarray]], radius: float) -> str:
-    """One 3D picture of the robot at several actuation rows (e.g. straight, θ_up, θ_down).
-
-    Each state's backbone is a thick line, its distal segment dashed; one axes keeps the figure
-    cheap to draw and puts the states side by side in the same frame.
+    ``states``: ``(title, backbone points (m, 3))`` from the ``kinematics`` stage, each
+    ``1 + k × n_segments`` points long.  Each state's backbone is a thick line, its distal
+    segment dashed; one axes keeps the figure cheap to draw and puts the states side by side in
+    the same frame.
     """
     fig = new_figure(5.2, 4.0)
     ax = fig.add_subplot(1, 1, 1, projection="3d")
     colours = ("#455a64", "#1565c0", "#c62828", "#2e7d32")
     every = []
-    for k, (title, row) in enumerate(rows):
-        pts, _ = backbone(model, np.asarray(row, dtype=float))
+    for k, (title, pts) in enumerate(states):
         every.append(pts)
-        per = (len(pts) - 1) // len(model.segments)
-        for j in range(len(model.segments)):
+        per = (len(pts) - 1) // n_segments
+        for j in range(n_segments):
             seg = pts[j * per: (j + 1) * per + 1]
             ax.plot(seg[:, 0], seg[:, 1], seg[:, 2], color=colours[k % len(colours)], lw=2.5,
                     ls="-" if j == 0 else "--", label=title if j == 0 else None)
@@ -152,43 +124,36 @@ def _dim(ax, p0, p1, text, offset=(0.0, 0.0), color="#c62828"):
             bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
 
 
-def slit_closeups(items: list[tuple[object, float, str]]) -> str:
-    """:func:`slit_closeup` of several tubes as one figure (one panel each, two per row)."""
+def slit_closeups(items: list[tuple[dict, str]]) -> str:
+    """Dimensioned close-ups of the first slits of several tubes, one panel each, two per row.
+
+    ``items``: ``(closeup, title)`` with the ``cut`` stage's ``closeups`` entry of a tube
+    (``regions``: the removed regions' outlines ``(n, 2)``, ``centreline`` ``(m, 2)``, ``wave``:
+    the tube's :class:`~catr_fab.fabrication.pattern.Wave`).
+    """
     cols = 2 if len(items) > 1 else 1
     rows_n = (len(items) + cols - 1) // cols
     # Fixed margins, not the constrained layout: with this many annotations it costs 2×.
     fig = new_figure(6.6, 3.0 * rows_n, layout=None)
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.08, top=0.95, wspace=0.25, hspace=0.35)
-    for k, (tube, length, title) in enumerate(items):
-        _slit_closeup_axes(fig.add_subplot(rows_n, cols, k + 1), tube, length, title)
+    for k, (closeup, title) in enumerate(items):
+        _slit_closeup_axes(fig.add_subplot(rows_n, cols, k + 1), closeup, title)
     return svg_of(fig)
 
 
-def slit_closeup(tube, length: float, title: str) -> str:
-    """One tube's dimensioned slit close-up (see :func:`_slit_closeup_axes`) as SVG."""
-    fig = new_figure(6.4, 3.6)
-    _slit_closeup_axes(fig.add_subplot(1, 1, 1), tube, length, title)
-    return svg_of(fig)
-
-
-def _slit_closeup_axes(ax, tube, length: float, title: str) -> None:
+def _slit_closeup_axes(ax, closeup: dict, title: str) -> None:
     """Close-up of the first tenon-mortise slits of a tube with their dimensions (docs/model.md §4).
 
-    Draws the real removed regions (:func:`catr_fab.fabrication.pattern.slit_region`) of slits 0 and 1 in
-    pattern coordinates ``(u, v)`` near the spine edge, the slit-0 centreline, and dimension
-    arrows for the spine half-arc, ``l_s``, the neck ``l_s - 2 d_h/tan θ_s``, the period ``p``,
-    ``d_h``, ``d_s``, the pitch and ``θ_s``.
+    Draws the real removed regions of slits 0 and 1 in pattern coordinates ``(u, v)`` near the
+    spine edge, the slit-0 centreline, and dimension arrows for the spine half-arc, ``l_s``, the
+    neck ``l_s - 2 d_h/tan θ_s``, the period ``p``, ``d_h``, ``d_s``, the pitch and ``θ_s``.
     """
-    from catr_fab.fabrication.pattern import slit_centreline, slit_region, wave
-
-    w = wave(tube, length)
-    s = tube.slits
+    w = closeup["wave"]
+    s = w.slits
     u_hi = w.u0 + w.end + 1.6 * w.slits.period
-    for k in (0, 1):
-        poly = slit_region(tube, length, k, chord=1e-4)
-        x, y = poly.exterior.xy
-        ax.fill(x, y, color="#90a4ae", lw=0.6, ec="#37474f")
-    c = slit_centreline(tube, length, 0)
+    for xy in closeup["regions"]:
+        ax.fill(xy[:, 0], xy[:, 1], color="#90a4ae", lw=0.6, ec="#37474f")
+    c = closeup["centreline"]
     ax.plot(c[:, 0], c[:, 1], color="k", lw=0.5, ls="--", label="slit centreline")
     v0 = (0.5) * w.slits.pitch
     b, t = v0 - w.slits.d_h / 2, v0 + w.slits.d_h / 2
@@ -256,14 +221,13 @@ def workspace_projections(points: np.ndarray, volume_cm3: float | None) -> str:
     return svg_of(fig)
 
 
-def ik_path(model, targets: np.ndarray, solutions: np.ndarray, radius: float) -> str:
-    """The robot's shapes solving a path of position targets (cf. Fig. 10)."""
+def ik_path(targets: np.ndarray, backbones: list[np.ndarray]) -> str:
+    """The robot's shapes solving a path of position targets (cf. Fig. 10): one backbone per target."""
     fig = new_figure(4.8, 4.2)
     ax = fig.add_subplot(1, 1, 1, projection="3d")
     cmap = __import__("matplotlib").colormaps["viridis"]
-    for k, A in enumerate(solutions):
-        pts, _ = backbone(model, A)
-        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color=cmap(k / max(len(solutions) - 1, 1)), lw=1.4)
+    for k, pts in enumerate(backbones):
+        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color=cmap(k / max(len(backbones) - 1, 1)), lw=1.4)
     ax.plot(targets[:, 0], targets[:, 1], targets[:, 2], "k--", lw=0.7)
     ax.scatter(targets[:, 0], targets[:, 1], targets[:, 2], color="red", s=10, label="targets")
     ax.set_xlabel("x mm")

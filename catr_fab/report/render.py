@@ -17,14 +17,13 @@ import numpy as np
 
 from catr_fab.check import LEVELS
 from catr_fab.design.model import Robot
-from catr_fab.kinematics.fk import RobotModel
 from catr_fab.validation.paper import MEASURED_THETA_MAX_DEG, TABLE2_THETA_MAX_DEG, TABLE3
 from catr_fab.report import figures
 
 if TYPE_CHECKING:
     from catr_fab.report.result import BuildResult
 
-__all__ = ["render_report", "report_context", "report_parts", "PARTS"]
+__all__ = ["render_report", "report_context", "report_parts", "job_rows", "PARTS"]
 
 
 def _deg(x: float) -> float:
@@ -93,22 +92,21 @@ def _pattern_context(robot: Robot, cut: dict | None) -> dict | None:
     """Per tube: the real cut sheet (zoomable SVG), a dimensioned slit close-up, cut-list numbers."""
     if not cut:
         return None
-    from catr_fab.io.svg import svg_text
-
     by_name = {t["name"]: t for t in cut["cutlist"]["tubes"]}
     out = []
     for seg, which, tube in robot.tubes():
         name = f"{seg.name}-{which}"
         entry = by_name[name]
-        sheet_svg = svg_text(cut["sheets"][name])
+        sheet_svg = cut["sheet_svgs"][name]
         out.append({
             "name": name,
             "entry": entry,
             "sheet_svg": _inline_svg(sheet_svg, name),
             "detail_svg": _inline_svg(_crop(sheet_svg, tube.base_length - 0.5, 0.0, 6.0), f"{name}-detail"),
         })
-    closeups = figures.slit_closeups([(tube, seg.length, f"{seg.name}-{which}: slits 0 and 1 at the spine edge")
-                                      for seg, which, tube in robot.tubes()])
+    closeups = figures.slit_closeups([(cut["closeups"][f"{seg.name}-{which}"],
+                                       f"{seg.name}-{which}: slits 0 and 1 at the spine edge")
+                                      for seg, which, _tube in robot.tubes()])
     return {"tubes": out, "closeups_svg": closeups}
 
 
@@ -116,9 +114,21 @@ def _job_context(job) -> dict | None:
     """Per tube the cut order and the time of its laser program (docs/job.md)."""
     if not job:
         return None
-    from catr_fab.fabrication.job import report_rows
+    return {"machine": job.get("machine"), "rows": job_rows(job)}
 
-    return {"machine": job.get("machine"), "rows": report_rows(job)}
+
+def job_rows(summary: dict) -> list[dict]:
+    """Plain rows for the report, one per tube: name, order, times (s), cut length (mm), pierces, cost.
+
+    ``summary`` is the dict :func:`catr_fab.pipeline.job_files.write_job` returns (the ``job.json`` content).
+    """
+    rows = []
+    for t in summary.get("tubes", []):
+        rows.append({"name": t["name"], "file": t["file"], "mode": t["mode"], "kerf": t["kerf"],
+                     "order": t["order_text"], "pierces": t["pierces"], "cut_length": t["cut_length"],
+                     "laser_on_seconds": t["laser_on_seconds"], "rapid_seconds": t["seconds"]["rapid"],
+                     "total_seconds": t["total_seconds"], "cost": t["cost"], "currency": t["currency"]})
+    return rows
 
 
 def _tolerance_context(summary) -> dict | None:
@@ -164,22 +174,20 @@ def _statics_context(st) -> dict | None:
     return {"rows": rows, "columns": st["columns"], "mode": st.get("mode", ""), "note": st.get("note", "")}
 
 
-def _ik_context(robot: Robot, ik: dict | None) -> dict | None:
+def _ik_context(ik: dict | None) -> dict | None:
     if not ik:
         return None
     from catr_fab.validation.paper import IK_SECONDS_PER_TARGET
 
-    model = RobotModel.from_design(robot)
     worst = max(ik["seconds_warm_median"], ik["seconds_cold_median"]) * 1000.0
     # A decade bound of the measured median, never below 10 ms: the measured ≈ 0.4 ms would have
     # to grow 25× to change the text, so the report's bytes do not follow machine load.
     bound = max(10.0, 10.0 ** math.ceil(math.log10(max(worst, 1e-6))))
-    return {**{k: v for k, v in ik.items() if k not in ("targets", "solutions", "seconds_warm_median",
+    return {**{k: v for k, v in ik.items() if k not in ("targets", "solutions", "backbones", "seconds_warm_median",
                                                        "seconds_cold_median")},
             "time_bound_ms": bound,
             "paper_seconds": IK_SECONDS_PER_TARGET,
-            "svg": figures.ik_path(model, np.asarray(ik["targets"]), np.asarray(ik["solutions"]),
-                                   robot.segments[0].outer.R_o)}
+            "svg": figures.ik_path(np.asarray(ik["targets"]), list(ik["backbones"]))}
 
 
 def _mesh_views(pictures) -> str | None:
@@ -205,33 +213,19 @@ def _mesh_context(insp, views_svg: str | None) -> dict | None:
                                                   "specimen_slits": conv["specimen_slits"]}}
 
 
-def _bending_figures(robot: Robot, analysis) -> dict:
-    """θ vs D_p and the assembly straight / pushed / pulled as far as the locks and the stroke allow."""
-    model = RobotModel.from_design(robot)
-    seg_info = []
-    for seg, a in zip(robot.segments, analysis["segments"]):
-        seg_info.append({"name": seg.name, "d_o": a["d_o"], "d_i": a["d_i"], "stroke": seg.stroke,
-                         "locks": a["locks"]})
-    figs = {"theta_vs_dp": figures.theta_vs_dp(seg_info)}
-
-    # The assembly bent as far as it goes, pushed and pulled (the lock or the stroke, whichever
-    # comes first) in every segment, all in the same plane (theta_M = 0), the distal extended.
-    pull, push, straight = [], [], []
-    for seg, a in zip(robot.segments, analysis["segments"]):
-        q = seg.translation[1]
-        pull += [q, a["locks"]["pull"]["Dp_reachable"], 0.0]
-        push += [q, a["locks"]["push"]["Dp_reachable"], 0.0]
-        straight += [q, 0.0, 0.0]
-    rows = [("straight", np.array(straight)),
-            ("pushed to the push limit", np.array(push)),
-            ("pulled to the pull limit", np.array(pull))]
-    figs["assembly"] = figures.bent_assembly(model, rows, radius=robot.segments[0].outer.R_o)
-    return figs
+def _bending_figures(robot: Robot, kin) -> dict | None:
+    """θ vs D_p and the assembly straight / pushed / pulled as far as the locks and the stroke allow
+    (drawn from the ``kinematics`` stage's data; ``None`` when it did not run)."""
+    if not kin:
+        return None
+    return {"theta_vs_dp": figures.theta_vs_dp(list(kin["theta_curves"])),
+            "assembly": figures.bent_assembly(list(kin["assembly"]), len(robot.segments),
+                                              radius=robot.segments[0].outer.R_o)}
 
 
 #: The report's parts: name -> function(result) -> template data.
 PARTS = {
-    "figures": lambda r: _bending_figures(r.robot, r.analysis),
+    "figures": lambda r: _bending_figures(r.robot, r.kinematics),
     "pattern": lambda r: _pattern_context(r.robot, r.cut),
     "optimise": lambda r: _optimise_context(r.optimise),
     "job": lambda r: _job_context(r.job),
@@ -240,7 +234,7 @@ PARTS = {
                             if r.stiffness else None),
     "verification": lambda r: _verification_context(r.verification, r.workspace, r.workspace_points),
     "statics": lambda r: _statics_context(r.statics),
-    "ik": lambda r: _ik_context(r.robot, r.ik),
+    "ik": lambda r: _ik_context(r.ik),
     "mesh_views": lambda r: _mesh_views(r.mesh_pictures),
     "mesh": lambda r: _mesh_context(r.inspect, (r.parts or {}).get("mesh_views")),
 }

@@ -36,6 +36,7 @@ class BuildResult:
     robot : the design built.
     analysis : the ``analyse`` result (sections, locks, checks).
     paper : the paper's Table III checked against its own constraints.
+    kinematics : what the bending figures draw: θ(D_p) curves and backbones straight, pushed, pulled.
     cut : cut list, file names and the :class:`~catr_fab.fabrication.sheet.CutSheet` of every tube.
     job : the rotary tube-laser programs' summary (``job.json``).
     tolerance : the tolerance Monte-Carlo's summary (``tolerance/sweep.json``).
@@ -55,6 +56,7 @@ class BuildResult:
     robot: Robot
     analysis: Mapping[str, Any]
     paper: Mapping[str, Any] | None = None
+    kinematics: Mapping[str, Any] | None = None
     cut: Mapping[str, Any] | None = None
     job: Mapping[str, Any] | None = None
     tolerance: Mapping[str, Any] | None = None
