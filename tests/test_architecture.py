@@ -157,6 +157,17 @@ def test_only_the_report_draws():
     assert drawing and all(d.startswith("report/") for d in drawing), drawing
 
 
+def test_matplotlib_is_set_up_in_one_place():
+    """Only report/drawing.py picks the backend or the settings; nothing sets them globally, so a
+    figure's bytes do not depend on what the same process drew before."""
+    import re
+
+    pattern = re.compile(r"rcParams|rc_context|matplotlib\.use\(|style\.(context|use)\(|\brc\(")
+    hits = [f"{p.relative_to(PACKAGE)}:{i}" for p in PACKAGE.rglob("*.py") if p.name != "drawing.py"
+            for i, line in enumerate(p.read_text("utf-8").splitlines(), 1) if pattern.search(line)]
+    assert not hits, hits
+
+
 #: What the report may read: the design's types, the check levels, the paper's published numbers
 #: and its own drawing modules; the numbers it draws come computed from the build's stages.
 REPORT_READS = ("catr_fab.design.model", "catr_fab.check", "catr_fab.validation.paper", "catr_fab.report")

@@ -135,3 +135,24 @@ def test_report_opens_in_chromium_without_console_errors(report_html, tmp_path):
         assert re.search(rf'id="{sec}"', dom.stdout), f"section {sec} not in the rendered DOM"
     # the figures survived parsing as SVG elements
     assert dom.stdout.count("<svg") >= 2
+
+
+def test_a_figure_does_not_depend_on_what_was_drawn_or_set_before(robot):
+    """Figures are drawn in named styles on matplotlib's defaults (catr_fab/report/drawing.py): a
+    global setting, or another style's figure drawn first, leaves their bytes as they were."""
+    import matplotlib
+
+    from catr_fab.kinematics.fk import RobotModel
+    from catr_fab.pipeline.stages import _kinematics_figure_data
+    from catr_fab.report import figures
+    from catr_fab.report.fe_figures import strain_map_svg
+
+    kin = _kinematics_figure_data(robot, RobotModel.from_design(robot), analyse(robot))
+    first = figures.theta_vs_dp(kin["theta_curves"])
+    strain = {"u": [0.0, 1.0, 0.0], "v": [0.0, 0.0, 1.0], "triangles": [[0, 1, 2]], "value": [0.1, 0.2, 0.3]}
+    tube = {"peak": {"u": 0.2, "v": 0.2, "feature": "spine root", "surface": "outer"}}
+    fe_first = strain_map_svg(strain, tube, 0.01, 0.002, "cell")
+    with matplotlib.rc_context({"font.size": 20, "axes.grid": False, "svg.hashsalt": "other"}):
+        assert figures.theta_vs_dp(kin["theta_curves"]) == first
+        assert strain_map_svg(strain, tube, 0.01, 0.002, "cell") == fe_first
+    assert "font-size: 9px" in first            # the report style's text size, not the 20 set globally

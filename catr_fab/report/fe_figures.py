@@ -11,17 +11,9 @@ import io
 
 import numpy as np
 
+from catr_fab.report.drawing import style
+
 __all__ = ["strain_map_svg"]
-
-
-def _mpl():
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    matplotlib.rcParams.update({"svg.hashsalt": "catr-fab", "svg.fonttype": "none", "font.size": 8})
-    return plt
 
 
 def strain_map_svg(strain_map: dict, tube: dict, kappa: float, limit: float, title: str) -> str:
@@ -32,38 +24,38 @@ def strain_map_svg(strain_map: dict, tube: dict, kappa: float, limit: float, tit
     whole circumference, spine in the middle.  A second panel zooms on the peak; the white line
     is the material limit ``limit``.  Deterministic (fixed hash salt, no date).
     """
-    plt = _mpl()
-    from matplotlib.tri import Triangulation
+    with style("fe") as plt:
+        from matplotlib.tri import Triangulation
 
-    u, v, tri = np.asarray(strain_map["u"]), np.asarray(strain_map["v"]), np.asarray(strain_map["triangles"])
-    val = np.asarray(strain_map["value"]) * kappa * 100.0
-    n = len(u)
-    U = np.concatenate([u, -u])
-    V = np.concatenate([v, v])
-    T = np.vstack([tri, tri[:, [0, 2, 1]] + n])
-    Z = np.concatenate([val, val])
-    tr = Triangulation(U, V, T)
-    fig, (ax, az) = plt.subplots(1, 2, figsize=(7.2, 2.7), gridspec_kw={"width_ratios": [3.2, 1]},
-                                 layout="constrained")
-    vmax = float(Z.max())
-    pk = tube["peak"]
-    for a in (ax, az):
-        pc = a.tripcolor(tr, Z, shading="gouraud", cmap="viridis", vmin=0.0, vmax=vmax, rasterized=True)
-        if 0.0 < limit * 100.0 < vmax:
-            a.tricontour(tr, Z, levels=[limit * 100.0], colors="white", linewidths=0.8)
-        a.plot([pk["u"], -pk["u"]], [pk["v"], pk["v"]], "r+", ms=8)
-        a.set_aspect("equal")
-    v0, v1 = float(v.min()), float(v.max())
-    half = 0.3 * (v1 - v0)
-    az.set_xlim(pk["u"] - half, pk["u"] + half)
-    az.set_ylim(max(v0, pk["v"] - half), min(v1, pk["v"] + half))
-    ax.set_xlabel("u (mm): arc length on the outer surface from the spine centre")
-    ax.set_ylabel("v (mm): axial")
-    az.set_xlabel(f"zoom: peak at the {pk['feature']}, {pk['surface']} surface")
-    fig.suptitle(title, fontsize=8)
-    fig.colorbar(pc, ax=[ax, az], label="equivalent strain (%)", shrink=0.9)
-    buf = io.StringIO()
-    fig.savefig(buf, format="svg", dpi=150, metadata={"Date": None, "Creator": "catr_fab"})
-    plt.close(fig)
+        u, v, tri = np.asarray(strain_map["u"]), np.asarray(strain_map["v"]), np.asarray(strain_map["triangles"])
+        val = np.asarray(strain_map["value"]) * kappa * 100.0
+        n = len(u)
+        U = np.concatenate([u, -u])
+        V = np.concatenate([v, v])
+        T = np.vstack([tri, tri[:, [0, 2, 1]] + n])
+        Z = np.concatenate([val, val])
+        tr = Triangulation(U, V, T)
+        fig, (ax, az) = plt.subplots(1, 2, figsize=(7.2, 2.7), gridspec_kw={"width_ratios": [3.2, 1]},
+                                     layout="constrained")
+        vmax = float(Z.max())
+        pk = tube["peak"]
+        for a in (ax, az):
+            pc = a.tripcolor(tr, Z, shading="gouraud", cmap="viridis", vmin=0.0, vmax=vmax, rasterized=True)
+            if 0.0 < limit * 100.0 < vmax:
+                a.tricontour(tr, Z, levels=[limit * 100.0], colors="white", linewidths=0.8)
+            a.plot([pk["u"], -pk["u"]], [pk["v"], pk["v"]], "r+", ms=8)
+            a.set_aspect("equal")
+        v0, v1 = float(v.min()), float(v.max())
+        half = 0.3 * (v1 - v0)
+        az.set_xlim(pk["u"] - half, pk["u"] + half)
+        az.set_ylim(max(v0, pk["v"] - half), min(v1, pk["v"] + half))
+        ax.set_xlabel("u (mm): arc length on the outer surface from the spine centre")
+        ax.set_ylabel("v (mm): axial")
+        az.set_xlabel(f"zoom: peak at the {pk['feature']}, {pk['surface']} surface")
+        fig.suptitle(title, fontsize=8)
+        fig.colorbar(pc, ax=[ax, az], label="equivalent strain (%)", shrink=0.9)
+        buf = io.StringIO()
+        fig.savefig(buf, format="svg", dpi=150, metadata={"Date": None, "Creator": "catr_fab"})
+        plt.close(fig)
     text = buf.getvalue()
     return text[text.find("<svg"):]

@@ -10,32 +10,28 @@ from __future__ import annotations
 import io
 import math
 
+import functools
+
 import numpy as np
+
+from catr_fab.report.drawing import pyplot, style
 
 __all__ = ["svg_of", "new_figure", "theta_vs_dp", "bent_assembly", "slit_closeups",
            "sweep_paths", "workspace_projections", "ik_path", "tube_views"]
 
 
-def _mpl():
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    matplotlib.rcParams.update({
-        "svg.hashsalt": "catr-fab",
-        "svg.fonttype": "none",
-        "font.size": 9,
-        "axes.grid": True,
-        "grid.alpha": 0.3,
-        "figure.dpi": 100,
-    })
-    return plt
+def _drawn(fn):
+    """Draw ``fn``'s figure in the report's style (:func:`catr_fab.report.drawing.style`)."""
+    @functools.wraps(fn)
+    def inner(*args, **kwargs):
+        with style("report"):
+            return fn(*args, **kwargs)
+    return inner
 
 
 def new_figure(w: float = 6.4, h: float = 3.6, **kw):
-    """A fresh matplotlib figure (inches) with the report's deterministic settings."""
-    plt = _mpl()
+    """A fresh matplotlib figure (inches); draw it inside ``drawing.style("report")`` (:func:`_drawn`)."""
+    plt = pyplot()
     kw.setdefault("layout", "constrained")  # one layout pass at draw time (bbox "tight" draws twice)
     return plt.figure(figsize=(w, h), **kw)
 
@@ -45,7 +41,7 @@ def svg_of(fig, dpi: float = 100) -> str:
 
     ``dpi`` sets the resolution of rasterised artists only (vector parts stay vector).
     """
-    plt = _mpl()
+    plt = pyplot()
     buf = io.StringIO()
     fig.savefig(buf, format="svg", dpi=dpi, metadata={"Date": None, "Creator": "catr_fab"})
     plt.close(fig)
@@ -54,6 +50,7 @@ def svg_of(fig, dpi: float = 100) -> str:
     return text[start:] if start >= 0 else text
 
 
+@_drawn
 def theta_vs_dp(curves: list[dict]) -> str:
     """Bending angle vs push/pull distance per segment (Eq. 3), flat beyond the locks (docs/model.md §3.4).
 
@@ -80,6 +77,7 @@ def theta_vs_dp(curves: list[dict]) -> str:
     return svg_of(fig)
 
 
+@_drawn
 def bent_assembly(states: list[tuple[str, np.ndarray]], n_segments: int, radius: float) -> str:
     """One 3D picture of the robot in several states (e.g. straight, pushed, pulled).
 
@@ -124,6 +122,7 @@ def _dim(ax, p0, p1, text, offset=(0.0, 0.0), color="#c62828"):
             bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
 
 
+@_drawn
 def slit_closeups(items: list[tuple[dict, str]]) -> str:
     """Dimensioned close-ups of the first slits of several tubes, one panel each, two per row.
 
@@ -181,6 +180,7 @@ def _slit_closeup_axes(ax, closeup: dict, title: str) -> None:
     ax.legend(fontsize=6, loc="upper right")
 
 
+@_drawn
 def sweep_paths(sweeps: list[tuple[str, np.ndarray, np.ndarray]]) -> str:
     """Expected tip paths of the bench sweep ``D_p: 0 → 2 → -2 → 0`` (docs/model.md §7), x–z plane.
 
@@ -201,6 +201,7 @@ def sweep_paths(sweeps: list[tuple[str, np.ndarray, np.ndarray]]) -> str:
     return svg_of(fig)
 
 
+@_drawn
 def workspace_projections(points: np.ndarray, volume_cm3: float | None) -> str:
     """Occupancy of sampled tip positions projected on the x–z and x–y planes (cf. Fig. 7(c))."""
     fig = new_figure(6.4, 3.2, layout=None)
@@ -221,6 +222,7 @@ def workspace_projections(points: np.ndarray, volume_cm3: float | None) -> str:
     return svg_of(fig)
 
 
+@_drawn
 def ik_path(targets: np.ndarray, backbones: list[np.ndarray]) -> str:
     """The robot's shapes solving a path of position targets (cf. Fig. 10): one backbone per target."""
     fig = new_figure(4.8, 4.2)
@@ -238,6 +240,7 @@ def ik_path(targets: np.ndarray, backbones: list[np.ndarray]) -> str:
     return svg_of(fig)
 
 
+@_drawn
 def tube_views(views: list[tuple[str, np.ndarray, np.ndarray]]) -> str:
     """3D pictures of real tube meshes (the start of each pattern), rasterised inside the SVG.
 

@@ -9,19 +9,15 @@ from __future__ import annotations
 import io
 import math
 
+from catr_fab.report.drawing import style
+
 __all__ = ["front_figure", "front_files"]
 
 
 def front_figure(result, fmt: str = "svg") -> bytes:
     """Render the fronts of an :class:`~catr_fab.optimise.run.OptimiseResult` (``svg`` | ``png``)."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
     segs = result.segments
-    with matplotlib.rc_context({"svg.hashsalt": "catr-fab", "svg.fonttype": "none", "font.size": 8,
-                                "path.simplify": False}):
+    with style("front") as plt:
         fig, axes = plt.subplots(1, len(segs), figsize=(4.2 * len(segs), 3.6), squeeze=False)
         for ax, r in zip(axes[0], segs):
             pts = r.front.points

@@ -9,6 +9,8 @@ from __future__ import annotations
 import io
 import math
 
+from catr_fab.report.drawing import style
+
 __all__ = ["report_section", "TOP"]
 
 #: Parameters shown in the ranking bar chart.
@@ -44,7 +46,6 @@ def report_section(summary: dict) -> tuple[dict, str]:
     closure mismatch, and the sensitivity ranking (largest ``|SRC|`` over the lock angles, and
     the ``|SRC|`` on pass/fail).  Deterministic (fixed hash salt, no date).
     """
-    import matplotlib
     from matplotlib.backends.backend_svg import FigureCanvasSVG
     from matplotlib.figure import Figure
 
@@ -53,7 +54,7 @@ def report_section(summary: dict) -> tuple[dict, str]:
     n_hist = len(hists)
     cols = 3
     rows = math.ceil(n_hist / cols) + 1
-    with matplotlib.rc_context({"svg.hashsalt": "catr-fab-sweep", "font.size": 8}):
+    with style("sweep"):
         fig = Figure(figsize=(3.2 * cols, 2.3 * rows), layout="constrained")
         FigureCanvasSVG(fig)
         grid = fig.add_gridspec(rows, 2 * cols)  # histograms two columns wide, the rankings three
