@@ -469,7 +469,7 @@ DEGENERATE = edit("base_length", "0.0", 1, DEGENERATE)
 def test_no_json_output_holds_nan_or_infinity(tmp_path, capsys, monkeypatch, which):
     from catr_fab import pipeline
 
-    monkeypatch.setattr(pipeline, "STAGES", [s for s in pipeline.STAGES if s[0] in ("analyse", "kinematics")])
+    monkeypatch.setattr(pipeline, "STAGES", [s for s in pipeline.STAGES if s.name in ("analyse", "kinematics")])
     if which == "paper":
         design = []  # the embedded paper design
         fk = "q_p,Dp_p,thetaM_p,q_d,Dp_d,thetaM_d\n0,0,0,0,0,0\n0,4,1,5,-2,2\n0,-2.5,3,-10,2.5,0\n"

@@ -77,17 +77,70 @@ def test_kinematics_json_loads_back_into_the_same_model(built):
     assert model == RobotModel.from_design(load_design(None))
 
 
-def test_two_builds_give_identical_manifests(built, tmp_path):
-    out, _ = built
-    run_build(load_design(None), tmp_path / "again")
+@pytest.mark.parametrize("workers", [1, 4])
+def test_builds_on_any_number_of_processes_give_identical_files(built, tmp_path, workers):
+    """The shared build ran one process per core (two on CI); one and four give the same bytes."""
+    out, summary = built
+    again = run_build(load_design(None), tmp_path / "again", {"workers": workers})
     a = json.loads((out / "manifest.json").read_text())["files"]
     b = json.loads((tmp_path / "again" / "manifest.json").read_text())["files"]
     assert a == b
+    assert [s["stage"] for s in again["stages"]] == [s["stage"] for s in summary["stages"]]
+
+
+def test_the_layout_keeps_linked_stages_together_and_balances_the_rest():
+    from catr_fab.pipeline.layout import plan
+
+    one = plan(build.STAGES, 1)
+    assert one.away == () and [s.name for s in one.home] == [s.name for s in build.STAGES]
+    for workers in (2, 3, 4, 8):
+        layout = plan(build.STAGES, workers)
+        processes = [layout.home, *layout.away]
+        assert len(processes) <= workers
+        assert sorted(s.name for p in processes for s in p) == sorted(s.name for s in build.STAGES)
+        where = {s.name: k for k, p in enumerate(processes) for s in p}
+        for s in build.STAGES:      # a stage runs where the stages whose results it reads run
+            for key in s.reads:
+                writer = next(w for w in build.STAGES if key in w.writes)
+                assert where[writer.name] == where[s.name], (s.name, key, workers)
+        assert where["analyse"] == where["report-parts"] == 0
+        assert where["mesh"] == where["inspect"]
+    two = plan(build.STAGES, 2)
+    loads = [sum(s.cost for s in p) for p in (two.home, *two.away)]
+    total = sum(s.cost for s in build.STAGES)
+    # longest-processing-time placement: with two processes the busier one carries less than 60 % of all
+    assert max(loads) < 0.6 * total
+
+
+def test_a_stage_that_writes_what_it_did_not_declare_fails():
+    from catr_fab.pipeline.layout import Stage, check_declarations
+
+    stage = Stage("sneaky", lambda ctx: [], writes=("kinematics",))
+    with pytest.raises(AssertionError, match=r"'sneaky' declares writing \['kinematics'\] but changed \['extra', 'kinematics'\]"):
+        check_declarations(stage, {}, {"kinematics": {}, "extra": 1})
+    ok = Stage("ok", lambda ctx: [], reads=("analyse",), writes=("analyse",))
+    check_declarations(ok, {"analyse": 1}, {"analyse": 1})       # reading and leaving a key is fine
+    with pytest.raises(AssertionError, match=r"did not leave \['x'\]"):
+        check_declarations(Stage("lazy", ok.run, writes=("x",)), {}, {})
+    with pytest.raises(AssertionError, match=r"dropped \['analyse'\]"):
+        check_declarations(ok, {"analyse": 1}, {})
+
+
+def test_every_stage_keeps_to_its_declared_reads_and_writes(built):
+    # the shared build ran every stage through check_declarations: it would have raised
+    out, summary = built
+    assert {s["stage"] for s in summary["stages"]} == {s.name for s in build.STAGES + build.FINAL_STAGES}
+    from catr_fab.report.result import BuildResult
+    from dataclasses import fields
+
+    reads = set().union(*(s.reads for s in build.FINAL_STAGES if s.name == "report"))
+    assert reads == set(build.RESULTS) == {s for st in build.STAGES for s in st.writes}
+    assert {f.name for f in fields(BuildResult)} - {"robot", "analysis", "parts"} <= set(build.RESULTS)
 
 
 def test_failing_stage_leaves_previous_output_untouched(tmp_path, monkeypatch):
     # The swap logic does not depend on which stages run: use the cheap ones to stay fast.
-    monkeypatch.setattr(build, "STAGES", [("analyse", build.stage_analyse)])
+    monkeypatch.setattr(build, "STAGES", [s for s in build.STAGES if s.name == "analyse"])
     monkeypatch.setattr(build, "FINAL_STAGES", [])
     dest = tmp_path / "paper"
     run_build(load_design(None), dest)
@@ -97,7 +150,7 @@ def test_failing_stage_leaves_previous_output_untouched(tmp_path, monkeypatch):
         (ctx.out / "half-written.dat").write_bytes(b"x")
         raise RuntimeError("stage exploded")
 
-    monkeypatch.setattr(build, "STAGES", build.STAGES + [("broken", broken)])
+    monkeypatch.setattr(build, "STAGES", build.STAGES + [build.Stage("broken", broken)])
     with pytest.raises(RuntimeError):
         run_build(load_design(None), dest)
     after = {p.name: p.read_bytes() for p in dest.iterdir()}

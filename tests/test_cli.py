@@ -219,11 +219,11 @@ def foundation_stages(monkeypatch):
     what they name while other stages (pattern, mesh, report) are added to the pipeline."""
     from catr_fab import pipeline as build
 
-    monkeypatch.setattr(build, "STAGES", [s for s in build.STAGES if s[0] in ("analyse", "kinematics")])
+    monkeypatch.setattr(build, "STAGES", [s for s in build.STAGES if s.name in ("analyse", "kinematics")])
 
 
 FOUNDATION_ONLY = ("import sys; from catr_fab import pipeline as build, cli; "
-                   "build.STAGES[:] = [s for s in build.STAGES if s[0] in ('analyse', 'kinematics')]; "
+                   "build.STAGES[:] = [s for s in build.STAGES if s.name in ('analyse', 'kinematics')]; "
                    "sys.exit(cli.main(sys.argv[1:]))")
 
 

@@ -67,7 +67,7 @@ def bar_on(monkeypatch):
 def test_build_with_the_bar(bar_on, tmp_path, capsys, monkeypatch):
     from catr_fab import pipeline
 
-    monkeypatch.setattr(pipeline, "STAGES", [s for s in pipeline.STAGES if s[0] in ("analyse", "kinematics")])
+    monkeypatch.setattr(pipeline, "STAGES", [s for s in pipeline.STAGES if s.name in ("analyse", "kinematics")])
     out = tmp_path / "b"
     assert main(["build", "-o", str(out)]) == 0
     stdout = capsys.readouterr().out

@@ -178,14 +178,16 @@ def test_cut_refuses_broken_design_without_writing(tmp_path, paper_robot):
 def test_build_runs_the_cut_stage(tmp_path):
     from catr_fab import pipeline as build
 
-    assert "cut" in [name for name, _ in build.STAGES]
+    assert "cut" in [s.name for s in build.STAGES]
     from catr_fab.pipeline import BuildContext, stage_cut
 
     ctx = BuildContext(robot=pytest.importorskip("catr_fab").load_design(), out=tmp_path)
     files = stage_cut(ctx)
     assert {f.name for f in files} >= {"cutlist.json", "proximal-outer.dxf", "distal-inner.svg"}
     assert ctx.results["cut"]["cutlist"]["tubes"][0]["name"] == "proximal-outer"
-    assert set(ctx.results["cut"]["sheets"]) == {"proximal-outer", "proximal-inner", "distal-outer", "distal-inner"}
+    svgs = ctx.results["cut"]["sheet_svgs"]
+    assert set(svgs) == {"proximal-outer", "proximal-inner", "distal-outer", "distal-inner"}
+    assert svgs["distal-inner"] == (tmp_path / "distal-inner.svg").read_text("utf-8")   # the file's own text
 
 
 # ----------------------------------------------------------------- property tests

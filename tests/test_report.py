@@ -156,3 +156,49 @@ def test_a_figure_does_not_depend_on_what_was_drawn_or_set_before(robot):
         assert figures.theta_vs_dp(kin["theta_curves"]) == first
         assert strain_map_svg(strain, tube, 0.01, 0.002, "cell") == fe_first
     assert "font-size: 9px" in first            # the report style's text size, not the 20 set globally
+
+
+def test_the_build_result_is_immutable_all_the_way_down(robot, tmp_path):
+    """BuildResult freezes what the stages computed: no mapping, sequence or array in it can be changed."""
+    import dataclasses
+
+    import numpy as np
+
+    from catr_fab import pipeline
+    from catr_fab.design.frozen import FrozenMap
+    from catr_fab.pipeline import BuildContext
+
+    ctx = BuildContext(robot=robot, out=tmp_path)
+    for stage in pipeline.STAGES:
+        if stage.name in ("analyse", "kinematics", "cut", "verification", "ik"):
+            stage.run(ctx)
+    result = BuildResult.from_results(robot, ctx.results)
+    seen = {"mappings": 0, "arrays": 0}
+
+    def walk(v):
+        if isinstance(v, FrozenMap):
+            seen["mappings"] += 1
+            with pytest.raises(TypeError):
+                v["new"] = 1
+            for x in v.values():
+                walk(x)
+        elif isinstance(v, tuple):
+            for x in v:
+                walk(x)
+        elif isinstance(v, np.ndarray):
+            seen["arrays"] += 1
+            assert not v.flags.writeable
+        elif dataclasses.is_dataclass(v):
+            assert type(v).__dataclass_params__.frozen, type(v)
+            for f in dataclasses.fields(v):
+                walk(getattr(v, f.name))
+        else:
+            assert isinstance(v, (str, int, float, bool, type(None), np.generic)), type(v)
+
+    for f in dataclasses.fields(result):
+        walk(getattr(result, f.name))
+    assert seen["mappings"] > 50 and seen["arrays"] > 10
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        result.cut = None
+    with pytest.raises(TypeError, match="not plain immutable data"):
+        BuildResult.from_results(robot, {"analyse": {}, "cut": {"sheet": object()}})

@@ -24,7 +24,8 @@ def cmd_build(args) -> int:
             bar.update("build", len(done), steps, f"{name} done ({dt:.2f} s)")
 
         summary = run_build(robot, dest, options={"chord": getattr(args, "chord", None),
-                                                  "step": bool(getattr(args, "step", False))},
+                                                  "step": bool(getattr(args, "step", False)),
+                                                  "workers": getattr(args, "workers", None)},
                             progress=progress if bar is not None else None)
     if args.json:
         emit_json(summary)
@@ -51,6 +52,19 @@ def cmd_report(args) -> int:
     return 0
 
 
+def _workers(text: str) -> int:
+    """``--workers``: a whole number ≥ 1."""
+    import argparse
+
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number of processes ≥ 1")
+    return n
+
+
 def register(sub) -> None:
     """Add this module's subcommands to the parser."""
     sp = sub.add_parser("build", help="run every stage into outputs/<name>/ with manifest.json")
@@ -63,6 +77,8 @@ def register(sub) -> None:
                     help="also write the exact STEP solids <segment>-<tube>.step and assembly.step (as `catr-fab step` "
                          "does; checked in inspection.json; adds 54 MB on the paper design; an unchanged tube is read from "
                          "the STEP cache, a new one takes seconds)")
+    sp.add_argument("--workers", type=_workers, default=None, metavar="N",
+                    help="processes the stages may use (default: one per core); the files are the same for any N")
     sp.add_argument("--quiet", action="store_true", help="no progress display")
     sp.add_argument("--json", action="store_true", help="print a JSON summary")
     sp.set_defaults(func=cmd_build)

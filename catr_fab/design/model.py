@@ -27,6 +27,7 @@ from typing import Mapping
 
 from catr_fab import tolerances
 from catr_fab.design import limits
+from catr_fab.design.frozen import FrozenMap
 from catr_fab.design.materials import MATERIALS, Material
 from catr_fab.design.nesting import gap_too_small, radial_gap
 from catr_fab.errors import DesignError
@@ -212,6 +213,8 @@ class Robot:
     materials: Mapping[str, Material] = field(default_factory=lambda: MATERIALS)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.materials, FrozenMap):
+            object.__setattr__(self, "materials", FrozenMap(self.materials))
         problems = validate_robot(self)
         if problems:
             raise DesignError(problems)

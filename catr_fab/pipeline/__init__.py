@@ -18,10 +18,10 @@ import shutil
 import tempfile
 import time
 from pathlib import Path
-from typing import Callable
 
 from catr_fab.design.model import Robot
 from catr_fab.io.atomic import UMASK, write_text
+from catr_fab.pipeline.layout import Stage, check_declarations, plan
 from catr_fab.pipeline.stages import (  # noqa: F401 - re-exported: the stage functions and their context
     BuildContext,
     json_text,
@@ -46,33 +46,46 @@ from catr_fab.pipeline.stages import (  # noqa: F401 - re-exported: the stage fu
     IK_LINE,
 )
 
-__all__ = ["BuildContext", "STAGES", "FINAL_STAGES", "run_build", "remove_stale_staging", "staging_prefix"]
+__all__ = ["BuildContext", "Stage", "STAGES", "FINAL_STAGES", "RESULTS", "run_build", "workers_of",
+           "remove_stale_staging", "staging_prefix"]
 
 log = logging.getLogger("catr_fab")
 
 
-#: ``(name, function)`` in pipeline order.
-STAGES: list[tuple[str, Callable[[BuildContext], list[Path]]]] = [
-    ("analyse", stage_analyse),
-    ("kinematics", stage_kinematics),
-    ("cut", stage_cut),
-    ("job", stage_job),
-    ("tolerance", stage_tolerance),
-    ("stiffness", stage_stiffness),
-    ("optimise", stage_optimise),
-    ("verification", stage_verification),
-    ("ik", stage_ik),
-    ("pictures", stage_pictures),
-    ("report-parts", stage_report_parts),
-    ("mesh", stage_mesh),
-    ("step", stage_step),
-    ("inspect", stage_inspect),
+#: Every result key a stage leaves (``BuildResult`` reads them; docs/architecture.md, pipeline).
+RESULTS = ("analyse", "paper", "kinematics", "cut", "job", "tolerance", "stiffness", "optimise", "verification",
+           "workspace", "workspace_points", "statics", "ik", "mesh_pictures", "report_parts", "mesh", "step",
+           "inspect")
+
+#: The stages in pipeline order, with what each reads and writes and its cost: seconds of the
+#: paper design with warm caches, the median of three builds on two processes, each stage's
+#: first imports included (benchmarks/README.md "Build end to end").
+STEP_COST = 0.15  # warm STEP cache (the files are read back); a tube not in the cache takes seconds
+STAGES: list[Stage] = [
+    Stage("analyse", stage_analyse, writes=("analyse", "paper"), cost=0.02),
+    Stage("kinematics", stage_kinematics, reads=("analyse",), writes=("kinematics",), cost=0.01),
+    Stage("cut", stage_cut, writes=("cut",), cost=1.7),
+    Stage("job", stage_job, writes=("job",), cost=0.6),
+    Stage("tolerance", stage_tolerance, writes=("tolerance",), cost=0.2),
+    Stage("stiffness", stage_stiffness, writes=("stiffness",), cost=1.1),
+    Stage("optimise", stage_optimise, writes=("optimise",), cost=2.4),
+    Stage("verification", stage_verification, writes=("verification", "workspace", "workspace_points", "statics"),
+          cost=1.0),
+    Stage("ik", stage_ik, writes=("ik",), cost=0.1),
+    Stage("pictures", stage_pictures, writes=("mesh_pictures",), cost=0.05),
+    Stage("report-parts", stage_report_parts, reads=("analyse", "paper", "kinematics", "cut", "verification",
+                                                     "workspace", "workspace_points", "statics", "ik",
+                                                     "mesh_pictures"),
+          writes=("report_parts",), cost=2.9),
+    Stage("mesh", stage_mesh, writes=("mesh",), cost=1.8),
+    Stage("step", stage_step, writes=("step",), cost=STEP_COST, opt_in="step"),
+    Stage("inspect", stage_inspect, reads=("mesh",), writes=("inspect",), cost=1.5),
 ]
 
-#: Stages that consume every other stage's results; they run after :data:`STAGES`.
-FINAL_STAGES: list[tuple[str, Callable[[BuildContext], list[Path]]]] = [
-    ("inspection", stage_inspection),
-    ("report", stage_report),
+#: Stages that consume every other stage's results; they run after :data:`STAGES`, here.
+FINAL_STAGES: list[Stage] = [
+    Stage("inspection", stage_inspection, reads=("inspect", "step"), writes=("inspect",), final=True),
+    Stage("report", stage_report, reads=RESULTS, final=True),
 ]
 
 
@@ -84,43 +97,39 @@ def _sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-#: The stages run in other processes alongside the first one's, per kind of build: each depends
-#: only on the design, and no stage of another process reads their results (the final stages,
-#: which do, run after all).  ``(stages, shares_imports)``: one process per group, its stages in
-#: the group's order; a group that shares imports is forked after :data:`SHARED_IMPORTS`.  The
-#: layouts balance the paper design on 2 cores (CPU seconds per process, warm stiffness cache,
-#: measured; benchmarks/README.md): without STEP the first process 3.2 (its figures and the
-#: report) and the other 2.5; with STEP the first 3.3, the meshes' 2.2 and the STEP process 2.2
-#: with the tolerance sweep and the programs, which fit in its time.
-LAYOUTS: dict[str, tuple[tuple[tuple[str, ...], bool], ...]] = {
-    "default": ((("job", "tolerance", "stiffness", "optimise", "mesh", "inspect"), False),),
-    "step": ((("step", "tolerance", "job"), False), (("stiffness", "optimise", "mesh", "inspect"), True)),
-}
-
-#: Modules the first process imports before it forks a group that shares imports (the meshes'
-#: process needs them too: the optimiser's front figure, the mesh builder), so that the fork
-#: shares them instead of each process importing its own (about 0.6 s of CPU, measured).  Only
-#: worth it while another process runs: with STEP, the STEP process (which needs none of them)
-#: is forked first and works while they load (first build 4.45 s against 4.77 s, median of 5);
-#: without STEP the second core would wait (3.86 s against 4.04 s), so the default build does
-#: not share.
-SHARED_IMPORTS = ("matplotlib.pyplot", "scipy.optimize", "scipy.sparse.linalg", "scipy.spatial", "manifold3d",
-                  "shapely")
+def _run_stage(stage: Stage, robot: Robot, out: Path, options: dict, results: dict) -> tuple[list[Path], float]:
+    """Run ``stage`` with its declared reads of ``results``; add what it wrote; ``(files, seconds)``."""
+    given = {k: results[k] for k in stage.reads if k in results}
+    ctx = BuildContext(robot=robot, out=out, options=options, results=dict(given))
+    t0 = time.perf_counter()
+    files = stage.run(ctx)
+    dt = time.perf_counter() - t0
+    check_declarations(stage, given, ctx.results)
+    results.update({k: ctx.results[k] for k in stage.writes if k in ctx.results})
+    return files, dt
 
 
-def _run_in_child(robot: Robot, out: Path, options: dict, stages) -> tuple[dict, list]:
-    """Run ``stages`` in this (child) process; return their results without heavy arrays."""
-    # One thread: the parent process keeps the other core busy with the other stages.
-    ctx = BuildContext(robot=robot, out=out, options={"mesh_workers": 1, **options})
+def _run_in_child(robot: Robot, out: Path, options: dict, names: tuple[str, ...]) -> tuple[dict, list]:
+    """Run the stages ``names`` in this (child) process; return their results without heavy arrays."""
+    named = {s.name: s for s in STAGES}
+    # One thread: the other processes keep the other cores busy.
+    options = {**options, "mesh_workers": 1}
+    results: dict = {}
     done = []
-    for name, fn in stages:
-        t0 = time.perf_counter()
-        files = fn(ctx)
-        done.append((name, time.perf_counter() - t0, [f.name for f in files]))
-    results = dict(ctx.results)
-    if "mesh" in results:  # the meshes themselves stay here; the report draws its own coarse ones
-        results["mesh"] = {k: v for k, v in results["mesh"].items() if k != "meshes"}
+    for name in names:
+        files, dt = _run_stage(named[name], robot, out, options, results)
+        done.append((name, dt, [f.name for f in files]))
     return results, done
+
+
+def workers_of(options: dict) -> int:
+    """Processes the build may use: ``options["workers"]``, else one per core (``os.cpu_count()``);
+    one when ``options["parallel"]`` is false or the platform cannot fork."""
+    import multiprocessing
+
+    if not options.get("parallel", True) or "fork" not in multiprocessing.get_all_start_methods():
+        return 1
+    return max(1, int(options.get("workers") or os.cpu_count() or 1))
 
 
 #: Kinds of hidden folder a build keeps beside its output: ``building`` while the stages fill it,
@@ -223,7 +232,8 @@ def run_build(robot: Robot, dest: Path, options: dict | None = None, progress=No
     dest.parent.mkdir(parents=True, exist_ok=True)
     remove_stale_staging(dest)
     tmp = Path(tempfile.mkdtemp(prefix=staging_prefix(dest), dir=dest.parent))
-    ctx = BuildContext(robot=robot, out=tmp, options=dict(options or {}))
+    options = dict(options or {})
+    results: dict = {}
     stages = []
 
     def record(name, dt, files):
@@ -234,51 +244,35 @@ def run_build(robot: Robot, dest: Path, options: dict | None = None, progress=No
     try:
         import multiprocessing
 
-        named = dict(STAGES)
-        layout = LAYOUTS["step" if ctx.options.get("step") else "default"]
-        groups = [([(n, named[n]) for n in g if n in named], shares) for g, shares in layout]
-        groups = [(g, shares) for g, shares in groups if g]
-        away = {n for g, _ in groups for n, _ in g}
-        foreground = [(n, f) for n, f in STAGES if n not in away]
+        layout = plan(STAGES, workers_of(options), options)
         pools, futures = [], []
-        if groups and ctx.options.get("parallel", True) and "fork" in multiprocessing.get_all_start_methods():
-            # The mesh and STEP stages are independent of the others and heavy: run them in other
-            # processes while this one runs the rest (the build's ≤ 5 s bar, benchmarks/README.md
-            # "Build end to end").  "fork", not "spawn": a spawned child re-imports the caller's
-            # __main__ (a script without a main guard, or stdin, breaks) and pays every import again.
-            # One pool per group: a fork pool starts its workers at the first submit, and a sharing
-            # group must start after the imports.
-            import importlib
+        home_options = {"mesh_workers": max(1, workers_of(options) - len(layout.away)), **options}
+        if layout.away:
+            # Each group of stages that is independent of the others runs in a process of its own
+            # while this one runs its stages (the build's ≤ 5 s bar, benchmarks/README.md "Build end
+            # to end").  "fork", not "spawn": a spawned child re-imports the caller's __main__ (a
+            # script without a main guard, or stdin, breaks) and pays every import again.
             from concurrent.futures import ProcessPoolExecutor
 
-            imported = False
-            for g, shares in sorted(groups, key=lambda item: item[1]):   # the sharing groups last
-                if shares and not imported:
-                    for module in SHARED_IMPORTS:
-                        importlib.import_module(module)
-                    imported = True
+            for group in layout.away:
                 pools.append(ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")))
-                futures.append(pools[-1].submit(_run_in_child, ctx.robot, ctx.out, ctx.options, g))
-        else:
-            foreground = list(STAGES)
+                futures.append(pools[-1].submit(_run_in_child, robot, tmp, options, tuple(s.name for s in group)))
         try:
-            for name, fn in foreground:
-                t0 = time.perf_counter()
-                files = fn(ctx)
-                record(name, time.perf_counter() - t0, files)
+            for stage in layout.home:
+                files, dt = _run_stage(stage, robot, tmp, home_options, results)
+                record(stage.name, dt, files)
             for future in futures:
                 child_results, child_stages = future.result()
-                ctx.results.update(child_results)
+                results.update(child_results)
                 for name, dt, names in child_stages:
                     record(name, dt, [tmp / n for n in names])
         finally:
             for pool in pools:
                 pool.shutdown(wait=True, cancel_futures=True)
-        for name, fn in FINAL_STAGES:
-            t0 = time.perf_counter()
-            files = fn(ctx)
-            record(name, time.perf_counter() - t0, files)
-        order = {n: k for k, (n, _) in enumerate(STAGES + FINAL_STAGES)}
+        for stage in FINAL_STAGES:
+            files, dt = _run_stage(stage, robot, tmp, home_options, results)
+            record(stage.name, dt, files)
+        order = {s.name: k for k, s in enumerate(STAGES + FINAL_STAGES)}
         stages.sort(key=lambda s: order.get(s["stage"], len(order)))
         files = sorted(p for p in tmp.rglob("*") if p.is_file())
         manifest = {

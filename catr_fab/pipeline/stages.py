@@ -115,9 +115,9 @@ def stage_cut(ctx: BuildContext) -> list[Path]:
 
     Options (all optional): ``cut_mode`` (``outline``), ``kerf`` (mm), ``rotary`` (False),
     ``cut_formats`` (``("dxf", "svg")``).  ``ctx.results["cut"]`` holds the cut-list dict
-    (``"cutlist"``), the written file names (``"files"``) and each tube's
-    :class:`~catr_fab.fabrication.sheet.CutSheet` (``"sheets"``, keyed ``<segment>-<tube>``), its SVG
-    text (``"sheet_svgs"``) and the data of the report's slit close-up (``"closeups"``).
+    (``"cutlist"``), the written file names (``"files"``), each tube's sheet as SVG text
+    (``"sheet_svgs"``, keyed ``<segment>-<tube>``) and the data of the report's slit close-up
+    (``"closeups"``).
     """
     from catr_fab.io.svg import svg_text
     from catr_fab.pipeline.cut_files import write_cut
@@ -127,7 +127,6 @@ def stage_cut(ctx: BuildContext) -> list[Path]:
         mode=ctx.options.get("cut_mode") or "outline", kerf=ctx.options.get("kerf"),
         rotary=bool(ctx.options.get("rotary", False)))
     ctx.results["cut"] = {"cutlist": data, "files": [f.name for f in files],
-                          "sheets": {t.sheet.name: t.sheet for t in plan.tubes},
                           "sheet_svgs": {t.sheet.name: svg_text(t.sheet) for t in plan.tubes},
                           "closeups": {f"{seg.name}-{which}": _slit_closeup(tube, seg.length)
                                        for seg, which, tube in ctx.robot.tubes()}}

@@ -2,9 +2,10 @@
 
 The report owns the type of what it renders; the pipeline (above it, docs/architecture.md) fills it.
 
-The stages fill a mutable dict while they run (each sees the ones before it); once they are done,
-:meth:`BuildResult.from_results` freezes it.  Every field is plain data (JSON-like mappings and
-numpy arrays) or ``None`` when its stage did not run.
+Each stage reads and writes the results it declares (:mod:`catr_fab.pipeline.layout`);
+:meth:`BuildResult.from_results` freezes them all the way down (:func:`frozen`): every field is
+plain data (read-only mappings, tuples, read-only arrays, frozen dataclasses) or ``None`` when its
+stage did not run.
 """
 
 from __future__ import annotations
@@ -15,18 +16,54 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from catr_fab.design.frozen import FrozenMap
 from catr_fab.design.model import Robot
 
-__all__ = ["BuildResult"]
+__all__ = ["BuildResult", "frozen"]
 
 
-def _frozen(value):
-    if isinstance(value, dict):
-        return MappingProxyType(value)
+_SCALARS = (str, bytes, int, float, complex, bool, type(None), np.generic)
+
+
+def frozen(value):
+    """``value`` made immutable all the way down: mappings become :class:`~catr_fab.design.frozen.FrozenMap` (of frozen
+    values), lists and tuples tuples, sets frozensets, arrays read-only copies; frozen dataclasses
+    must hold frozen values already.  Anything else raises ``TypeError`` (a result must be plain data)."""
+
+    if isinstance(value, _SCALARS):
+        return value
+    if isinstance(value, (dict, MappingProxyType, FrozenMap)):
+        return FrozenMap({k: frozen(v) for k, v in value.items()})
+    if isinstance(value, (list, tuple)):
+        return tuple(frozen(v) for v in value)
+    if isinstance(value, (set, frozenset)):
+        return frozenset(frozen(v) for v in value)
     if isinstance(value, np.ndarray):
-        value = value.view()
-        value.setflags(write=False)
-    return value
+        out = np.array(value, copy=True)
+        out.setflags(write=False)
+        return out
+    if _immutable(value):
+        return value
+    raise TypeError(f"a build result holds a {type(value).__name__}, which is not plain immutable data")
+
+
+def _immutable(value) -> bool:
+    """Whether ``value`` cannot be changed at any depth (scalars, tuples and frozensets of such,
+    read-only arrays, frozen dataclasses of such)."""
+    import dataclasses
+
+    if isinstance(value, _SCALARS):
+        return True
+    if isinstance(value, (tuple, frozenset)):
+        return all(_immutable(v) for v in value)
+    if isinstance(value, FrozenMap):
+        return all(_immutable(v) for v in value.values())
+    if isinstance(value, np.ndarray):
+        return not value.flags.writeable and value.dtype != object
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return (type(value).__dataclass_params__.frozen
+                and all(_immutable(getattr(value, f.name)) for f in dataclasses.fields(value)))
+    return False
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,8 +112,10 @@ class BuildResult:
     @classmethod
     def from_results(cls, robot: Robot, results: Mapping[str, Any]) -> "BuildResult":
         """Freeze the stages' results (keys are the field names; ``report_parts`` fills ``parts``)."""
-        names = {f.name for f in fields(cls)} - {"robot", "analysis"}
-        data = {name: _frozen(results.get(name)) for name in names}
-        data["analysis"] = _frozen(results["analyse"])
-        data["parts"] = _frozen(dict(results.get("report_parts") or {}))
+        names = {f.name for f in fields(cls)} - {"robot", "analysis", "parts", "mesh"}
+        data = {name: frozen(results.get(name)) for name in names}
+        data["analysis"] = frozen(results["analyse"])
+        data["parts"] = frozen(dict(results.get("report_parts") or {}))
+        mesh = results.get("mesh")   # the mesh objects stay with the stages (the report draws its own)
+        data["mesh"] = None if mesh is None else frozen({k: v for k, v in mesh.items() if k != "meshes"})
         return cls(robot=robot, **data)

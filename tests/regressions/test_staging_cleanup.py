@@ -26,7 +26,7 @@ def foundation_stages(monkeypatch):
     """Only the analyse and kinematics stages (the pattern of tests/test_cli.py): fast builds."""
     from catr_fab import pipeline
 
-    monkeypatch.setattr(pipeline, "STAGES", [s for s in pipeline.STAGES if s[0] in ("analyse", "kinematics")])
+    monkeypatch.setattr(pipeline, "STAGES", [s for s in pipeline.STAGES if s.name in ("analyse", "kinematics")])
 
 
 def _dead_pid() -> int:
@@ -78,7 +78,7 @@ def stall(ctx):
     time.sleep(120)
     return []
 
-pipeline.STAGES[:] = [s for s in pipeline.STAGES if s[0] == "analyse"] + [("stall", stall)]
+pipeline.STAGES[:] = [s for s in pipeline.STAGES if s.name == "analyse"] + [pipeline.Stage("stall", stall, reads=("analyse",))]
 sys.exit(cli.main(sys.argv[1:]))
 """
 
