@@ -407,7 +407,7 @@ def test_any_table1_slits_load_and_analyse(paper_data, beta, d_s, d_h, l_s, thet
     """Every design inside Table I loads, and analyse returns finite, strict-JSON data (checks never raise)."""
     import json
 
-    from catr_fab.validation.analysis import analyse
+    from catr_fab.validation.analyse import analyse
 
     d = copy.deepcopy(paper_data)
     sl = d["segments"][k][which]["slits"]

@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from shapely.geometry import Polygon
 
 from catr_fab import cli
-from catr_fab.validation.analysis import analyse
+from catr_fab.validation.analyse import analyse
 from catr_fab.design.model import Robot
 from catr_fab.errors import DesignError
 from catr_fab.fabrication.checks import FAB_CHORD, fabrication_checks, measure_tube, tube_fabrication_checks

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from catr_fab.validation.analysis import analyse
+from catr_fab.validation.analyse import analyse
 from catr_fab.physics.sections import spine_fibre_distance
 from catr_fab.cli import main
 from catr_fab.design.model import MATERIALS, TABLE1_BOUNDS, Slits

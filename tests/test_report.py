@@ -14,7 +14,7 @@ import subprocess
 
 import pytest
 
-from catr_fab.validation.analysis import analyse, table3_residuals
+from catr_fab.validation.analyse import analyse, table3_residuals
 from catr_fab.io.design_toml import load_design
 from catr_fab.validation.paper import TABLE3, TUBES_OD_ID_MM
 from catr_fab.report.result import BuildResult

@@ -10,7 +10,7 @@ __all__ = ["register", "cmd_analyse"]
 
 
 def cmd_analyse(args) -> int:
-    from catr_fab.validation.analysis import analyse
+    from catr_fab.validation.analyse import analyse
 
     from catr_fab.fabrication.checks import fabrication_checks
 

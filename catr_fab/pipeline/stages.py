@@ -34,11 +34,11 @@ def json_text(data) -> str:
 
 
 def stage_analyse(ctx: BuildContext) -> list[Path]:
-    from catr_fab.validation.analysis import analyse
+    from catr_fab.validation.analyse import analyse
     from catr_fab.fabrication.checks import fabrication_checks
     from catr_fab.io.design_toml import dumps_design
 
-    from catr_fab.validation.analysis import table3_residuals
+    from catr_fab.validation.analyse import table3_residuals
 
     result = analyse(ctx.robot, extra_checks=fabrication_checks(ctx.robot))
     ctx.results["analyse"] = result

@@ -3,14 +3,14 @@
 :func:`catr_fab.optimise.optimise_robot` takes its reference designs and its check as arguments,
 so that the optimiser never reads the paper's published numbers; this module supplies them: the
 Table III rows of a segment whose tubes are the paper's (as printed, and with ``N`` rounded and
-``d_g`` re-solved, docs/model.md §4.4) and :func:`~catr_fab.validation.analysis.analyse`.
+``d_g`` re-solved, docs/model.md §4.4) and :func:`~catr_fab.validation.analyse.analyse`.
 """
 
 from __future__ import annotations
 
 from catr_fab.design.model import Segment, Slits
 from catr_fab.optimise import optimise_robot
-from catr_fab.validation.analysis import analyse
+from catr_fab.validation.analyse import analyse
 from catr_fab.validation.paper import TABLE3, TUBES_OD_ID_MM
 
 __all__ = ["TABLE_II", "TABLE_III", "paper_reference", "optimise_checked"]
