@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 from catr_fab import cli
 from catr_fab.physics import sections
@@ -117,6 +118,23 @@ def test_assembly_is_scikit_fem_linear_elasticity(paper_robot):
     ref = asm(linear_elasticity(*lame_parameters(193_000.0, 0.29)),
               Basis(space.mesh, ElementVector(ElementTetP2()), intorder=3))
     assert abs(K - ref).max() <= 1e-9 * abs(ref).max()
+
+
+def test_the_solver_refuses_what_is_not_positive_definite():
+    """The solves are Cholesky factorisations (docs/stiffness.md §3): a rigid motion left free (a
+    singular stiffness) or an indefinite matrix is refused, and a positive definite one is solved."""
+    from catr_fab.errors import CatrFabError
+    from catr_fab.physics.fe.homogenise import _solve, factorise
+
+    n = 40
+    spd = sp.diags([-np.ones(n - 1), 2.0 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1], format="csc")
+    free = spd.tolil()
+    free[0, 0] = free[n - 1, n - 1] = 1.0          # both ends free: the constant is a null vector
+    B = np.ones((n, 2))
+    assert np.abs(spd @ _solve(spd, B) - B).max() < 1e-12
+    for bad in (free.tocsc(), -spd):
+        with pytest.raises(CatrFabError, match="not positive definite"):
+            factorise(bad)
 
 
 # -------------------------------------------------------------------------- convergence

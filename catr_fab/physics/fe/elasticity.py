@@ -21,8 +21,10 @@ from catr_fab.physics.fe.volume import Volume
 
 __all__ = ["lame", "P2Space", "p2_space", "stiffness_matrix", "vertex_strain"]
 
-#: Elements per batch of the assembly: bounds the temporary arrays to ~250 MB.
-_CHUNK = 20000
+#: Elements per batch of the assembly: each batch's element matrices take 36 MB (5000 × 30 × 30
+#: doubles).  The default level's finest mesh peaks 360 MB above the mesh in the assembly, 730 MB with
+#: batches of 20,000, and is no slower (docs/stiffness.md §3).
+_CHUNK = 5000
 
 
 def lame(E: float, nu: float) -> tuple[float, float]:

@@ -40,7 +40,6 @@ ends do: the periodic value, once the ends' boundary layers are accounted for.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,26 +57,34 @@ MACRO = ("axial", "bend", "lateral", "twist")
 _MATCH = 1e-8
 #: A direct solve whose relative residual exceeds this has lost the digits it needs.
 _RESIDUAL = 1e-8
-#: Halves up to this many unknowns are factorised at the same time (the default level's largest,
-#: 110k, peaks at 2.2 GB together); larger ones one after the other.
-_SIDE_BY_SIDE_DOFS = 150_000
 
 
 def factorise(A: sp.spmatrix):
-    """LU factors of a symmetric positive definite ``A`` (SuperLU, minimum degree on ``Aᵀ + A``).
+    """Cholesky factor of a symmetric positive definite ``A``: CHOLMOD, supernodal, AMD ordering.
 
-    No pivoting is needed (positive definite) and the symmetric ordering keeps the fill of this
-    quasi-one-dimensional ring of a mesh small.
+    Why this solver (docs/stiffness.md §3, "The solver"): once the rigid motions are pinned the
+    reduced stiffness is symmetric positive definite, so a Cholesky factor ``P A Pᵀ = L Lᵀ``
+    needs no pivoting and stores one triangle where SuperLU's LU stores two, and CHOLMOD's
+    supernodal kernels run on BLAS.  On the default level's largest half (110k unknowns): 2.1 s
+    and a factor of 31M entries, against SuperLU's 8.0 s and 59M.  The simplicial Cholesky
+    solvers (cholespy, qdldl) took 8.5–9 s, smoothed-aggregation CG (pyamg) 72 s.  The ordering
+    is named rather than CHOLMOD's default (which may switch to METIS) so that the factor, and
+    so the last digits of the results, are the same wherever it runs.
+
+    Returns a callable: ``factorise(A)(B)`` solves ``A X = B``.  Raises :class:`CatrFabError`
+    when ``A`` is not positive definite (a rigid motion left free).
     """
-    from scipy.sparse.linalg import splu
+    from sksparse.cholmod import CholmodNotPositiveDefiniteError, cholesky
 
-    return splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                options={"SymmetricMode": True})
+    try:
+        return cholesky(A.tocsc(), ordering_method="amd", mode="supernodal")
+    except CholmodNotPositiveDefiniteError as exc:
+        raise CatrFabError(f"stiffness: the reduced stiffness is not positive definite ({exc})") from None
 
 
 def _solve(A, B):
-    lu = factorise(A)
-    X = lu.solve(np.ascontiguousarray(B))
+    """``A⁻¹ B`` by :func:`factorise`, refused if its relative residual exceeds :data:`_RESIDUAL`."""
+    X = factorise(A)(np.ascontiguousarray(B))
     res = np.linalg.norm(A @ X - B) / max(np.linalg.norm(B), 1e-300)
     if not res < _RESIDUAL:
         raise CatrFabError(f"stiffness: direct solve residual {res:.2e} exceeds {_RESIDUAL:g}")
@@ -186,9 +193,10 @@ def periodic_cell(space: P2Space, E: float, nu: float, K: sp.spmatrix | None = N
     G[3 * hi + 0, 3] = -y * p
     G[3 * hi + 1, 3] = x * p
     KG = K @ G
-    Kqq = (T.T @ K @ T).tocsr()
+    Kqq = (T.T @ K @ T).tocsc()      # CSC, as CHOLMOD takes it: the halves are sliced from it without a copy
     KqE = T.T @ KG
     KEE = G.T @ KG
+    del K, KG                        # the full stiffness is not needed again (the caller may let it go)
     mirror = col[np.intersect1d(_mirror(space), indep)]
     loc = space.locations
     verts = indep[indep < space.mesh.nvertices]
@@ -205,15 +213,9 @@ def periodic_cell(space: P2Space, E: float, nu: float, K: sp.spmatrix | None = N
             fixed.append(np.array([3 * col[A] + 1, 3 * col[B] + 1]))
         free = np.setdiff1d(np.arange(nq), np.concatenate(fixed))
         jobs[name] = (list(macro), free)
-    # The two halves are independent: factorise them side by side (SuperLU releases the GIL),
-    # unless they are so large that two sets of factors at once would double a peak of gigabytes.
-    from concurrent.futures import ThreadPoolExecutor
-
-    side_by_side = max(len(free) for _, free in jobs.values()) <= _SIDE_BY_SIDE_DOFS
-    with ThreadPoolExecutor(max_workers=min(2, os.cpu_count() or 1) if side_by_side else 1) as pool:
-        futures = {name: pool.submit(_solve, Kqq[free][:, free], -KqE[np.ix_(free, m)])
-                   for name, (m, free) in jobs.items()}
-        solved = {name: f.result() for name, f in futures.items()}
+    # One half after the other: CHOLMOD holds the GIL (threads gain nothing, docs/stiffness.md §3),
+    # and each half's matrix and factor are freed before the next is built.
+    solved = {name: _solve(Kqq[:, free][free], -KqE[np.ix_(free, m)]) for name, (m, free) in jobs.items()}
     D = np.zeros((4, 4))
     cases, dofs = {}, 0
     for name, (m, free) in jobs.items():

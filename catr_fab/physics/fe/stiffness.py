@@ -24,15 +24,16 @@ from catr_fab.design.model import Tube
 from catr_fab.physics import sections
 from catr_fab.physics.fe.cell import Sizing, cell_mesh
 from catr_fab.physics.fe.convergence import richardson
-from catr_fab.physics.fe.elasticity import p2_space, stiffness_matrix, vertex_strain
+from catr_fab.physics.fe.elasticity import p2_space, vertex_strain
 from catr_fab.physics.fe.homogenise import periodic_cell
 from catr_fab.physics.fe.volume import extrude
 
 __all__ = ["FE_VERSION", "POISSON", "poisson", "Level", "LEVELS", "LADDER_RATIO", "level_sizing",
            "tube_stiffness", "closed_forms", "locate_peak"]
 
-#: Bumped whenever a change of method changes the numbers (part of the cache key).
-FE_VERSION = "fe-2"
+#: Bumped whenever a change of method changes the numbers (part of the cache key).  fe-3: the
+#: solves are CHOLMOD's Cholesky instead of SuperLU's LU (the same values to 3e-10).
+FE_VERSION = "fe-3"
 
 #: Poisson's ratio by material name: 304 stainless 0.29 (handbook, annealed and cold-worked
 #: alike); superelastic NiTi 0.33 (austenite, manufacturers' data).
@@ -146,9 +147,7 @@ def _solve_mesh(tube: Tube, length: float, sizing: Sizing, layers: int, kind: st
     cell = cell_mesh(tube, length, sizing, kind)
     vol = extrude(cell, tube.R_o, tube.R_i, layers)
     space = p2_space(vol)
-    K = stiffness_matrix(space, E, nu)
-    resp = periodic_cell(space, E, nu, K)
-    del K
+    resp = periodic_cell(space, E, nu)    # assembles the stiffness, and frees it before the solves
     st = resp.stiffness()
     ee = vertex_strain(space, resp.unit_field("bend"), E, nu)
     node = int(np.argmax(ee))

@@ -24,7 +24,7 @@ __all__ = ["METHOD", "tube_json", "segment_summary", "stiffness_json", "plain_js
 METHOD = ("linear-elastic finite elements (scikit-fem, 10-node tetrahedra) on the exact cut geometry: the "
           "unrolled pattern triangulated (gmsh) and extruded radially through the wall; periodic unit cell "
           "of one slit pitch with imposed macroscopic axial strain, curvatures and twist (first-order beam "
-          "homogenisation); direct solve (SuperLU); three meshes per tube, Richardson extrapolation")
+          "homogenisation); direct sparse Cholesky solve (CHOLMOD); three meshes per tube, Richardson extrapolation")
 
 #: Keys of a tube record that go into the JSON (the rest is working data).
 _TUBE_KEYS = ("name", "kind", "level", "layers", "material", "E", "nu", "nu_source", "EI_bend", "EI_lateral",
