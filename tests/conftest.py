@@ -13,7 +13,7 @@ TEMPLATES = REPO / "templates"
 
 
 #: Fixtures that make a test ``slow``: the full build of the paper design (its first build in a
-#: session solves the finite-element stiffness, ≈ 45 s) and the paper design's STEP files.
+#: session solves the finite-element stiffness, ≈ 35 s) and the paper design's STEP files.
 SLOW_FIXTURES = frozenset({"paper_build", "paper_step"})
 
 

@@ -83,6 +83,6 @@ def test_the_readme_and_ci_install_through_the_locks():
     readme = (REPO / "README.md").read_text("utf-8")
     ci = (REPO / ".ci" / "run").read_text("utf-8")
     assert "--require-hashes -r requirements/app.lock" in readme
-    test_cmd = [line for line in readme.splitlines() if line.startswith("python3 -m venv") and "test.lock" in line]
+    test_cmd = [line for line in readme.splitlines() if "python3 -m venv" in line and "test.lock" in line]
     assert len(test_cmd) == 1, "the README gives one test command"
     assert test_cmd[0].strip() in ci, ".ci/run runs the README's test command verbatim"

@@ -82,7 +82,7 @@ def register(sub) -> None:
                     help="solve only this tube, e.g. proximal-outer (repeatable; default: every tube)")
     sp.add_argument("--level", choices=("coarse", "default", "fine"), default="default",
                     help="mesh level (each solves a ladder of three meshes): coarse (seconds), default "
-                         "(≈ 20 s for the paper's proximal outer tube), fine (minutes)")
+                         "(≈ 12 s for the paper's proximal outer tube), fine (minutes)")
     sp.add_argument("--plain", action="store_true",
                     help="solve the same tubes uncut and compare with E·π/4·(R_o⁴-R_i⁴), E·A and G·J (the solver's check)")
     sp.add_argument("-o", "--output", metavar="DIR", help="also write stiffness.json into DIR")

@@ -220,7 +220,7 @@ def stage_stiffness(ctx: BuildContext) -> list[Path]:
 
     Solved once per tube and cached by what its cell depends on (``ctx.options["stiffness_cache"]``,
     else ``$CATR_FAB_CACHE/stiffness``, else the user cache folder): a rebuild of an unchanged design reads
-    the cache (≈ 0.5 s with the report's data); the first build of a design solves (≈ 45 s for the
+    the cache (≈ 0.5 s with the report's data); the first build of a design solves (≈ 35 s for the
     paper's four tubes at the default level).
     """
     from catr_fab.pipeline.fe_runs import stiffness_report
