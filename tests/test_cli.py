@@ -247,8 +247,11 @@ def test_build_writes_files_with_sha256(tmp_path, capsys, foundation_stages):
     for path, f in listed.items():
         assert f["sha256"] == _sha(out / path) and f["bytes"] == (out / path).stat().st_size
     assert manifest["design"] == "paper-dual-segment"
-    # analysis.json is the analyse --json result.
-    assert json.loads((out / "analysis.json").read_text()) == main_json(capsys, ["analyse", "--json"])
+    # analysis.json is the analyse --json result, without the command's elastic stroke (from the FE cache)
+    command = main_json(capsys, ["analyse", "--json"])
+    for seg in command["segments"]:
+        seg.pop("elastic_stroke")
+    assert json.loads((out / "analysis.json").read_text()) == command
     # kinematics.json carries a model that rebuilds the same FK.
     model = RobotModel.from_dict(json.loads((out / "kinematics.json").read_text())["model"])
     assert len(model.segments) == 2

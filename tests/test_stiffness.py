@@ -328,3 +328,42 @@ def test_cli_writes_stiffness_json(tmp_path, capsys, cache_dir, coarse):
     data = json.loads((tmp_path / "stiffness.json").read_text("utf-8"))
     assert len(data["tubes"]) == 4 and len(data["segments"]) == 2
     assert all(math.isfinite(t["EI_bend"]) for t in data["tubes"])
+
+
+# -------------------------------------------------------------------------- the elastic stroke
+
+
+def test_the_elastic_stroke_is_where_the_fe_peak_strain_meets_the_limit(paper_robot):
+    """|D_p| = ε L (d_o + d_i) / s for the tube that reaches its limit first (docs/stiffness.md §7):
+    at that D_p, Eq. 3's angle over L times s is the limit, and the other tube is below its own."""
+    from catr_fab.physics.fe.summary import elastic_stroke
+    from catr_fab.physics.kinetostatics import arc, offsets
+
+    seg = paper_robot.segments[0]
+    outer = {"strain_per_curvature": 0.315, "peak": {"feature": "spine root"}}
+    inner = {"strain_per_curvature": 0.185, "peak": {"feature": "web"}}
+    es = elastic_stroke(seg, outer, inner)
+    d_o, d_i = offsets(seg)
+    eps = seg.outer.material.strain_limit
+    assert es["push"]["Dp"] == pytest.approx(eps * seg.length * (d_o + d_i) / 0.315, rel=1e-12)
+    assert es["pull"]["Dp"] == -es["push"]["Dp"]
+    assert es["push"]["tube"] == "outer" and es["push"]["feature"] == "spine root"
+    theta = float(arc(es["push"]["Dp"], 0.0, d_o, d_i, seg.length).theta)
+    assert 0.315 * theta / seg.length == pytest.approx(eps, rel=1e-12)
+    assert 0.185 * theta / seg.length < seg.inner.material.strain_limit
+    # hard-drawn 304 yields long before the paper design's locks (push 4.4 mm, pull −1.9 mm)
+    assert not es["push"]["lock_first"] and not es["pull"]["lock_first"]
+    assert es["push"]["Dp_lock"] == pytest.approx(4.4, abs=0.01)
+    # a tube ten times less strained at the root lets the lock come first
+    soft = elastic_stroke(seg, {**outer, "strain_per_curvature": 0.0315}, {**inner, "strain_per_curvature": 0.0185})
+    assert soft["pull"]["lock_first"] and soft["pull"]["Dp"] == pytest.approx(10 * es["pull"]["Dp"])
+
+
+def test_analyse_shows_the_elastic_stroke_from_the_cache_and_solves_only_when_asked(tmp_path, monkeypatch, capsys):
+    import json
+
+    monkeypatch.setenv("CATR_FAB_CACHE", str(tmp_path))           # an empty cache: nothing to show, nothing solved
+    assert cli.main(["analyse", "--json"]) == 0
+    segs = json.loads(capsys.readouterr().out)["segments"]
+    assert [s["elastic_stroke"] for s in segs] == [None, None]
+    assert not [p for p in tmp_path.rglob("*") if p.is_file()]      # no solve wrote a cache entry

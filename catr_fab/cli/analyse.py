@@ -14,8 +14,13 @@ def cmd_analyse(args) -> int:
 
     from catr_fab.fabrication.checks import fabrication_checks
 
+    from catr_fab.pipeline.fe_runs import elastic_strokes
+
     robot = load(args)
     result = analyse(robot, extra_checks=fabrication_checks(robot))
+    strokes = elastic_strokes(robot, solve=bool(args.fe))
+    for seg in result["segments"]:
+        seg["elastic_stroke"] = strokes[seg["name"]]
     if args.json:
         emit_json(result)
         return 0
@@ -39,6 +44,17 @@ def cmd_analyse(args) -> int:
                 f"{lk['Dp']:+.3f} mm, set by the {lk['tube']} tube ({lk['mechanism']}); reachable "
                 f"{math.degrees(lk['theta_reachable']):.1f}° (lock or stroke)"
             )
+        es = seg["elastic_stroke"]
+        if es is None:
+            con.print("  elastic stroke: the FE of this segment is not in the cache yet (catr-fab analyse --fe "
+                      "solves it, ≈ 10–15 s a tube, then cached)")
+        else:
+            e = es["push"]
+            con.print(
+                f"  elastic stroke: |D_p| ≤ {e['Dp']:.3f} mm ({math.degrees(e['theta']):.1f}°) before the "
+                f"{e['tube']} tube's {e['feature']} reaches its {100 * e['limit']:.2f} % limit (FE); "
+                + ("the locks come first" if es["push"]["lock_first"] and es["pull"]["lock_first"] else
+                   f"it yields before the locks (push {es['push']['Dp_lock']:+.3f}, pull {es['pull']['Dp_lock']:+.3f} mm)"))
         con.print(
             f"  paper's formulas: θ_up {math.degrees(seg['theta_up']):.1f}° (reached pushing, D_p "
             f"{seg['Dp_for_theta_up']:+.3f} mm), θ_down {math.degrees(seg['theta_down']):.1f}° "
@@ -60,4 +76,7 @@ def register(sub) -> None:
     sp = sub.add_parser("analyse", help="spine sections, push and pull locks and design checks")
     design_arg(sp)
     sp.add_argument("--json", action="store_true", help="JSON with the docs/model.md §8 keys")
+    sp.add_argument("--fe", action="store_true",
+                    help="solve the finite elements of tubes not yet in the stiffness cache, for each segment's "
+                         "elastic stroke (without it, the stroke is shown when the cache has it, else null)")
     sp.set_defaults(func=cmd_analyse)

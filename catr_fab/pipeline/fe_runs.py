@@ -12,16 +12,17 @@ from pathlib import Path
 from catr_fab.design.model import Robot, Tube
 from catr_fab.io.stiffness_cache import default_cache_dir, read_record, tube_key, write_record
 
-__all__ = ["tube_record", "stiffness_records", "stiffness_result", "stiffness_report"]
+__all__ = ["tube_record", "stiffness_records", "stiffness_result", "stiffness_report", "elastic_strokes"]
 
 log = logging.getLogger("catr_fab")
 
 
 def tube_record(tube: Tube, length: float, level: str = "default", *, name: str = "tube", kind: str = "cut",
-                cache_dir=None, progress=None) -> dict:
+                cache_dir=None, progress=None, solve: bool = True) -> dict | None:
     """The FE record of one tube (:func:`catr_fab.physics.fe.tube_stiffness`), from the cache if there.
 
-    ``record["cached"]`` says whether it was read (True) or solved now (False).
+    ``record["cached"]`` says whether it was read (True) or solved now (False).  With
+    ``solve=False`` a tube that is not in the cache gives ``None`` instead of a solve.
     """
     from catr_fab.physics.fe import tube_stiffness
 
@@ -35,6 +36,8 @@ def tube_record(tube: Tube, length: float, level: str = "default", *, name: str 
             if progress is not None:
                 progress(name, 3, 3)
             return rec
+    if not solve:
+        return None
     rec = tube_stiffness(tube, length, level, name=name, kind=kind, progress=progress)
     if folder is not None:
         try:
@@ -111,3 +114,18 @@ def stiffness_report(robot: Robot, level: str = "default", cache_dir=None, progr
     svg = strain_map_svg(recs[pic["tube"]]["_map"], tube, pic["kappa"], pic["limit"], pic["title"])
     data["strain_map"] = {"tube": pic["tube"], "kappa": pic["kappa"], "svg": svg}
     return data
+
+
+def elastic_strokes(robot: Robot, solve: bool = False, level: str = "default", cache_dir=None,
+                    progress=None) -> dict[str, dict | None]:
+    """Per segment name, its elastic stroke (:func:`catr_fab.physics.fe.summary.elastic_stroke`)
+    from the FE records in the cache; ``None`` for a segment whose tubes are not there, unless
+    ``solve`` (then they are solved and cached)."""
+    from catr_fab.physics.fe.summary import elastic_stroke, tube_name
+
+    out = {}
+    for seg in robot.segments:
+        recs = [tube_record(seg.tube(w), seg.length, level, name=tube_name(seg, w), cache_dir=cache_dir,
+                            progress=progress, solve=solve) for w in ("outer", "inner")]
+        out[seg.name] = None if None in recs else elastic_stroke(seg, *recs)
+    return out

@@ -238,8 +238,16 @@ def _run_local(plan: Plan, payloads: list, mode: str, progress) -> list[ChunkRes
                 done[0] += 1
                 progress(done[0], n)
 
-    with _Progress():
-        return list(dask.compute(*tasks, scheduler=mode, num_workers=os.cpu_count() or 1))
+    if mode != "threads":
+        with _Progress():
+            return list(dask.compute(*tasks, scheduler=mode, num_workers=os.cpu_count() or 1))
+    # A thread pool of our own for each run: dask keeps its threaded scheduler's pool per thread
+    # for the life of the process, and a process forked after one run (the build's stages) would
+    # inherit that pool without its threads and wait on it for ever.
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(os.cpu_count() or 1) as pool, _Progress():
+        return list(dask.compute(*tasks, scheduler="threads", pool=pool))
 
 
 def _run_distributed(plan: Plan, payloads: list, address: str, progress, timeout: float) -> list[ChunkResult]:

@@ -46,7 +46,7 @@ def strain_checks(result: dict) -> list[dict]:
                     "fe_reachable": reach["fe"], "uniform_reachable": reach["uniform"],
                     "fe_ok": at["fe"] <= at["limit"], "uniform_ok": at["uniform"] <= at["limit"],
                     "fe_reachable_ok": reach["fe"] <= at["limit"],
-                    "theta_at_limit": at["limit"] / at["fe"] * lk["theta"] if at["fe"] > 0 else math.inf,
+                    "theta_at_limit": seg["elastic_stroke"]["tubes"][which]["theta"],
                 })
     return rows
 
@@ -136,7 +136,7 @@ def report_data(robot: Robot, result: dict, *, table_iv: bool = True) -> dict:
         "method": result["method"],
         "tubes": result["tubes"],
         "segments": [{k: s[k] for k in ("name", "EI_bend", "EI_lateral", "strain_at_lock", "force_at_lock",
-                                         "closed_forms")} for s in result["segments"]],
+                                         "closed_forms", "elastic_stroke")} for s in result["segments"]],
         "convergence": convergence_table(result),
         "strain_checks": checks,
         "table_iv": table_iv_columns(robot, result) if table_iv else None,

@@ -15,10 +15,10 @@ from dataclasses import replace
 
 from catr_fab.design.model import Robot, Segment
 from catr_fab.physics import slit
-from catr_fab.physics.kinetostatics import spine_strain
+from catr_fab.physics.kinetostatics import offsets, spine_strain
 from catr_fab.physics.statics import SegmentStatics, actuation_force
 
-__all__ = ["METHOD", "tube_json", "segment_summary", "stiffness_json", "plain_json", "tube_name"]
+__all__ = ["METHOD", "tube_json", "segment_summary", "elastic_stroke", "stiffness_json", "plain_json", "tube_name"]
 
 #: What the ``method`` key says.
 METHOD = ("linear-elastic finite elements (scikit-fem, 10-node tetrahedra) on the exact cut geometry: the "
@@ -63,6 +63,37 @@ def _strain(segment: Segment, recs: dict, theta: float) -> dict:
     return tubes
 
 
+def elastic_stroke(segment: Segment, outer: dict, inner: dict) -> dict:
+    """How far the segment can be pushed and pulled before the FE peak strain reaches the
+    material's limit (docs/stiffness.md §7, "The elastic stroke").
+
+    Each tube's peak strain is ``s κ`` with ``s`` its FE strain per unit curvature and ``κ = θ/L``
+    (the reading of this module), and ``θ = |D_p| / (d_o + d_i)`` (Eq. 3), so a tube reaches its
+    limit ``ε`` at ``θ = ε L / s`` and ``|D_p| = θ (d_o + d_i)``.  The smaller of the two tubes
+    sets the segment's.  The model is linear, so pushing and pulling by the same ``|D_p|`` strain
+    the same.  Per direction: ``Dp`` (signed, mm), ``theta``, the ``tube`` and the ``feature`` that
+    set it, its ``limit``, and whether the lock comes first (``lock_first``: the lock then protects
+    the tube).  ``tubes``: the same numbers for each tube.
+    """
+    d = sum(offsets(segment))
+    tubes = {}
+    for which, rec in (("outer", outer), ("inner", inner)):
+        limit = segment.tube(which).material.strain_limit
+        theta = limit * segment.length / rec["strain_per_curvature"]
+        tubes[which] = {"theta": theta, "Dp": theta * d, "limit": limit, "material": rec.get("material"),
+                        "strain_per_curvature": rec["strain_per_curvature"], "feature": rec["peak"]["feature"]}
+    first = min(tubes, key=lambda w: tubes[w]["Dp"])
+    locks = slit.segment_locks(segment)
+    out = {}
+    for direction, sign in (("push", 1.0), ("pull", -1.0)):
+        lock = getattr(locks, direction)
+        t = tubes[first]
+        out[direction] = {"Dp": sign * t["Dp"], "theta": t["theta"], "tube": first, "feature": t["feature"],
+                          "limit": t["limit"], "lock_first": abs(lock.Dp) <= t["Dp"], "Dp_lock": lock.Dp}
+    out["tubes"] = tubes
+    return out
+
+
 def segment_summary(segment: Segment, outer: dict, inner: dict) -> dict:
     """Segment values from its two tube records: stiffness, strain and force at each lock."""
     recs = {"outer": outer, "inner": inner}
@@ -92,6 +123,7 @@ def segment_summary(segment: Segment, outer: dict, inner: dict) -> dict:
         "force_at_lock": force,
         "force_at_reachable": force_reach,
         "locks": detail,
+        "elastic_stroke": elastic_stroke(segment, outer, inner),
         "closed_forms": {"EI_bend_spine": SegmentStatics.from_segment(segment, "bend").EI,
                          "EI_paper_reading": SegmentStatics.from_segment(segment, "lateral").EI,
                          "EI_welded": SegmentStatics.from_segment(segment, "axis").EI},
