@@ -57,10 +57,13 @@ RESULTS = ("analyse", "paper", "kinematics", "cut", "job", "tolerance", "stiffne
            "workspace", "workspace_points", "statics", "ik", "mesh_pictures", "report_parts", "mesh", "step",
            "inspect")
 
+#: The STEP stage's cost with a warm STEP cache (the files are read back); a tube not in the
+#: cache takes seconds.
+STEP_COST = 0.15
+
 #: The stages in pipeline order, with what each reads and writes and its cost: seconds of the
 #: paper design with warm caches, the median of three builds on two processes, each stage's
 #: first imports included (benchmarks/README.md "Build end to end").
-STEP_COST = 0.15  # warm STEP cache (the files are read back); a tube not in the cache takes seconds
 STAGES: list[Stage] = [
     Stage("analyse", stage_analyse, writes=("analyse", "paper"), cost=0.02),
     Stage("kinematics", stage_kinematics, reads=("analyse",), writes=("kinematics",), cost=0.01),

@@ -1,8 +1,8 @@
 """The stages of ``catr-fab build``: each ``stage(ctx) -> list[Path]`` writes its files into
 ``ctx.out`` and leaves its results in ``ctx.results`` for the stages after it and the report.
 
-Pure of I/O beyond the files each stage names; the order, the second process and the atomic swap
-are :mod:`catr_fab.pipeline`'s business.
+Pure of I/O beyond the files each stage names; what each stage reads and writes, the process
+layout (:mod:`catr_fab.pipeline.layout`) and the atomic swap are :mod:`catr_fab.pipeline`'s business.
 """
 
 from __future__ import annotations
@@ -386,7 +386,7 @@ def stage_ik(ctx: BuildContext) -> list[Path]:
     return [path]
 
 
-#: Report parts drawn at the end, from the second process's stages (cheap: tables and inline SVG).
+#: Report parts drawn at the end, from stages that may run in other processes (cheap: tables and inline SVG).
 LATE_PARTS = ("mesh", "optimise", "job", "tolerance", "stiffness")
 
 
