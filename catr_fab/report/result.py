@@ -10,6 +10,7 @@ stage did not run.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, fields
 from types import MappingProxyType
 from typing import Any, Mapping
@@ -26,10 +27,12 @@ _SCALARS = (str, bytes, int, float, complex, bool, type(None), np.generic)
 
 
 def frozen(value):
-    """``value`` made immutable all the way down: mappings become :class:`~catr_fab.design.frozen.FrozenMap` (of frozen
-    values), lists and tuples tuples, sets frozensets, arrays read-only copies; frozen dataclasses
-    must hold frozen values already.  Anything else raises ``TypeError`` (a result must be plain data)."""
+    """``value`` made immutable all the way down.
 
+    Mappings become :class:`~catr_fab.design.frozen.FrozenMap` of frozen values, lists and tuples
+    tuples, sets frozensets, arrays read-only copies; frozen dataclasses must hold frozen values
+    already.  Anything else raises ``TypeError`` (a result must be plain data).
+    """
     if isinstance(value, _SCALARS):
         return value
     if isinstance(value, (dict, MappingProxyType, FrozenMap)):
@@ -50,8 +53,6 @@ def frozen(value):
 def _immutable(value) -> bool:
     """Whether ``value`` cannot be changed at any depth (scalars, tuples and frozensets of such,
     read-only arrays, frozen dataclasses of such)."""
-    import dataclasses
-
     if isinstance(value, _SCALARS):
         return True
     if isinstance(value, (tuple, frozenset)):
