@@ -247,9 +247,10 @@ def run_build(robot: Robot, dest: Path, options: dict | None = None, progress=No
     try:
         import multiprocessing
 
-        layout = plan(STAGES, workers_of(options), options)
+        workers = workers_of(options)
+        layout = plan(STAGES, workers, options)
         pools, futures = [], []
-        home_options = {"mesh_workers": max(1, workers_of(options) - len(layout.away)), **options}
+        home_options = {"mesh_workers": max(1, workers - len(layout.away)), **options}
         if layout.away:
             # Each group of stages that is independent of the others runs in a process of its own
             # while this one runs its stages (the build's ≤ 5 s bar, benchmarks/README.md "Build end

@@ -122,12 +122,15 @@ def stage_cut(ctx: BuildContext) -> list[Path]:
     from catr_fab.io.svg import svg_text
     from catr_fab.pipeline.cut_files import write_cut
 
+    formats = tuple(ctx.options.get("cut_formats") or ("dxf", "svg"))
     files, data, plan = write_cut(
-        ctx.robot, ctx.out, formats=tuple(ctx.options.get("cut_formats") or ("dxf", "svg")),
+        ctx.robot, ctx.out, formats=formats,
         mode=ctx.options.get("cut_mode") or "outline", kerf=ctx.options.get("kerf"),
         rotary=bool(ctx.options.get("rotary", False)))
     ctx.results["cut"] = {"cutlist": data, "files": [f.name for f in files],
-                          "sheet_svgs": {t.sheet.name: svg_text(t.sheet) for t in plan.tubes},
+                          # the SVG files just written, read back (not drawn again), or drawn when not asked for
+                          "sheet_svgs": {t.sheet.name: (ctx.out / f"{t.sheet.name}.svg").read_text("utf-8")
+                                         if "svg" in formats else svg_text(t.sheet) for t in plan.tubes},
                           "closeups": {f"{seg.name}-{which}": _slit_closeup(tube, seg.length)
                                        for seg, which, tube in ctx.robot.tubes()}}
     return files

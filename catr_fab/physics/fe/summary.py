@@ -63,7 +63,7 @@ def _strain(segment: Segment, recs: dict, theta: float) -> dict:
     return tubes
 
 
-def elastic_stroke(segment: Segment, outer: dict, inner: dict) -> dict:
+def elastic_stroke(segment: Segment, outer: dict, inner: dict, locks=None) -> dict:
     """How far the segment can be pushed and pulled before the FE peak strain reaches the
     material's limit (docs/stiffness.md §7, "The elastic stroke").
 
@@ -73,7 +73,8 @@ def elastic_stroke(segment: Segment, outer: dict, inner: dict) -> dict:
     sets the segment's.  The model is linear, so pushing and pulling by the same ``|D_p|`` strain
     the same.  Per direction: ``Dp`` (signed, mm), ``theta``, the ``tube`` and the ``feature`` that
     set it, its ``limit``, and whether the lock comes first (``lock_first``: the lock then protects
-    the tube).  ``tubes``: the same numbers for each tube.
+    the tube).  ``tubes``: the same numbers for each tube.  ``locks``: the segment's
+    :func:`~catr_fab.physics.slit.segment_locks`, when the caller has them already.
     """
     d = sum(offsets(segment))
     tubes = {}
@@ -83,7 +84,7 @@ def elastic_stroke(segment: Segment, outer: dict, inner: dict) -> dict:
         tubes[which] = {"theta": theta, "Dp": theta * d, "limit": limit, "material": rec.get("material"),
                         "strain_per_curvature": rec["strain_per_curvature"], "feature": rec["peak"]["feature"]}
     first = min(tubes, key=lambda w: tubes[w]["Dp"])
-    locks = slit.segment_locks(segment)
+    locks = locks if locks is not None else slit.segment_locks(segment)
     out = {}
     for direction, sign in (("push", 1.0), ("pull", -1.0)):
         lock = getattr(locks, direction)
@@ -123,7 +124,7 @@ def segment_summary(segment: Segment, outer: dict, inner: dict) -> dict:
         "force_at_lock": force,
         "force_at_reachable": force_reach,
         "locks": detail,
-        "elastic_stroke": elastic_stroke(segment, outer, inner),
+        "elastic_stroke": elastic_stroke(segment, outer, inner, locks),
         "closed_forms": {"EI_bend_spine": SegmentStatics.from_segment(segment, "bend").EI,
                          "EI_paper_reading": SegmentStatics.from_segment(segment, "lateral").EI,
                          "EI_welded": SegmentStatics.from_segment(segment, "axis").EI},
