@@ -73,8 +73,13 @@ def test_report_shows_each_tube_program_order_and_time(built):
 
 def test_kinematics_json_loads_back_into_the_same_model(built):
     out, _ = built
-    model = RobotModel.loads((out / "kinematics.json").read_text())
-    assert model == RobotModel.from_design(load_design(None))
+    data = json.loads((out / "kinematics.json").read_text())
+    model = RobotModel.loads(json.dumps(data))
+    # the design's model with the elastic strokes of the build's FE, under the elastic limit
+    strokes = {name: {"pull": {"Dp": es["pull"]["Dp"]}, "push": {"Dp": es["push"]["Dp"]}}
+               for name, es in data["elastic_stroke"].items()}
+    assert model == RobotModel.from_design(load_design(None)).with_elastic(strokes, "elastic")
+    assert 0.4 < model.segments[0].Dp_elastic[1] < 0.7
 
 
 @pytest.mark.parametrize("workers", [1, 4])
@@ -172,11 +177,14 @@ def test_stiffness_json_has_the_public_keys_and_the_report_shows_it(built):
     for t in data["tubes"]:
         assert {"name", "EI_bend", "EI_lateral", "EA", "GJ", "strain_per_curvature", "levels", "observed_order",
                 "extrapolated"} <= set(t)
-        assert len(t["levels"]) == 3 and "seconds" not in json.dumps(t)
+        # the build solves each tube's finest mesh alone (docs/stiffness.md §4)
+        assert t["meshes"] == 1 and len(t["levels"]) == 1 and "seconds" not in json.dumps(t)
+        assert t["observed_order"] is None
     for s in data["segments"]:
         assert {"name", "EI_bend", "EI_lateral", "strain_at_lock"} <= set(s)
         assert set(s["strain_at_lock"]) >= {"push", "pull"}
     html = (out / "report.html").read_text()
     section = html[html.index('<section id="stiffness">'):]
     assert "FE (this model, no fitting)" in section and "Strain map of one cell" in section
+    assert "Not measured in this build" in section and "catr-fab build --convergence" in section
 

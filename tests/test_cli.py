@@ -93,7 +93,7 @@ def test_fk_csv(tmp_path, capsys, paper_robot):
     A = np.array([[0, 0, 0, 0, 0, 0], [0, 1.2, 0.3, 5, -2.0, 4.0], [0, -2.5, 6.0, -10, 1.0, 1.0]], dtype=float)
     csv = tmp_path / "a.csv"
     csv.write_text("q_p,Dp_p,thetaM_p,q_d,Dp_d,thetaM_d\n" + "\n".join(",".join(repr(float(x)) for x in r) for r in A) + "\n")
-    data = main_json(capsys, ["fk", "--inputs", str(csv), "--json"])
+    data = main_json(capsys, ["fk", "--inputs", str(csv), "--json", "--limit", "lock"])
     assert len(data["poses"]) == 3
     poses = forward(RobotModel.from_design(paper_robot), A)
     for row, p, n in zip(data["poses"], poses.positions, poses.directions):
@@ -102,7 +102,7 @@ def test_fk_csv(tmp_path, capsys, paper_robot):
         np.testing.assert_allclose([row["nx"], row["ny"], row["nz"]], n, rtol=0, atol=1e-15)
     # Straight robot: (0, 0, ΣL) with q = 0.
     np.testing.assert_allclose([data["poses"][0][k] for k in "xyz"], [0, 0, 60.0], atol=1e-12)
-    rc = cli.main(["fk", "--inputs", str(csv)])
+    rc = cli.main(["fk", "--inputs", str(csv), "--limit", "lock"])
     out, _ = capsys.readouterr()
     assert rc == 0 and out.splitlines()[0] == "x,y,z,nx,ny,nz" and len(out.splitlines()) == 4
 
@@ -296,3 +296,24 @@ def test_build_subprocess_identical_bytes(tmp_path):
     assert fx == fy
     for rel in fx:
         assert (tmp_path / "x" / rel).read_bytes() == (tmp_path / "y" / rel).read_bytes(), rel
+
+
+@pytest.mark.paper_build_group   # the paper design's FE: solved once, beside the build that needs it too
+def test_fk_bounds_the_paper_design_by_its_elastic_stroke(tmp_path, capsys, paper_robot):
+    """``fk`` at D_p = 2.5 mm on the proximal segment of the paper design (304): under the default
+    ``--limit elastic`` the pose at the elastic stroke and ``yields``; under ``--limit lock`` the
+    pose at 2.5 mm (within the 4.40 mm push lock) and ``yields`` still."""
+    csv = tmp_path / "a.csv"
+    csv.write_text("q_p,Dp_p,thetaM_p,q_d,Dp_d,thetaM_d\n0,2.5,0,0,0,0\n0,0.1,0,0,0,0\n")
+    el = main_json(capsys, ["fk", "--inputs", str(csv), "--json"])
+    lk = main_json(capsys, ["fk", "--inputs", str(csv), "--json", "--limit", "lock"])
+    assert el["limit"] == "elastic" and lk["limit"] == "lock"
+    pull, push = el["elastic_stroke"]["proximal"]
+    assert 0.4 < push < 0.7 and pull == -push
+    assert [p["yields"] for p in el["poses"]] == [True, False] == [p["yields"] for p in lk["poses"]]
+    assert not any(p["locked"] for p in el["poses"] + lk["poses"])
+    model = RobotModel.from_design(paper_robot)
+    at_stroke = forward(model, [0, push, 0, 0, 0, 0]).positions[0]
+    asked = forward(model, [0, 2.5, 0, 0, 0, 0]).positions[0]
+    np.testing.assert_allclose([el["poses"][0][k] for k in "xyz"], at_stroke, atol=1e-12)
+    np.testing.assert_allclose([lk["poses"][0][k] for k in "xyz"], asked, atol=1e-12)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -329,8 +330,8 @@ def test_locked_proximal_bends_by_the_lock_angle(model1, single_robot):
 
 
 def test_cli_fk_json_reports_locked_per_pose(tmp_path, capsys, model):
-    """``catr-fab fk --json``: {"poses": [{"x", "y", "z", "nx", "ny", "nz", "locked"}]}, the
-    locked pose equal to the one at the lock; a stderr line names the locked rows."""
+    """``catr-fab fk --json --limit lock``: {"poses": [{"x", "y", "z", "nx", "ny", "nz", "locked",
+    "yields"}]}, the locked pose equal to the one at the lock; a stderr line names the locked rows."""
     import json
 
     from catr_fab.cli import main
@@ -341,10 +342,44 @@ def test_cli_fk_json_reports_locked_per_pose(tmp_path, capsys, model):
                   [0.0, sp.Dp_pull, 0.3, 2.0, -1.0, 1.0]])  # exactly at it: not beyond
     csv = tmp_path / "a.csv"
     csv.write_text("q_p,Dp_p,thetaM_p,q_d,Dp_d,thetaM_d\n" + "\n".join(",".join(repr(float(x)) for x in r) for r in A) + "\n")
-    assert main(["fk", "--inputs", str(csv), "--json"]) == 0
+    assert main(["fk", "--inputs", str(csv), "--json", "--limit", "lock"]) == 0
     cap = capsys.readouterr()
     poses = json.loads(cap.out)["poses"]
-    assert [set(p) for p in poses] == [{"x", "y", "z", "nx", "ny", "nz", "locked"}] * 3
+    assert [set(p) for p in poses] == [{"x", "y", "z", "nx", "ny", "nz", "locked", "yields"}] * 3
     assert [p["locked"] for p in poses] == [False, True, False]
     assert [poses[1][k] for k in "xyz"] == [poses[2][k] for k in "xyz"]
     assert "1 row(s) drive a segment beyond its lock (rows 1)" in cap.err
+
+
+# ------------------------------------------------------------------ the elastic limit
+
+
+def test_the_elastic_limit_bounds_the_pose_and_flags_the_rows_that_yield(model):
+    """Under ``elastic`` a row beyond a segment's elastic stroke gets the pose at the stroke and
+    ``yields``; under ``lock`` the same row keeps its pose (within the locks) and still yields."""
+    strokes = {"proximal": {"push": {"Dp": 0.5}, "pull": {"Dp": -0.5}}, "distal": None}
+    elastic = model.with_elastic(strokes)
+    lock = model.with_elastic(strokes, "lock")
+    A = np.array([[0.0, 2.5, 0.3, 0.0, 1.0, 0.0],     # beyond the elastic stroke, within the lock
+                  [0.0, 0.5, 0.3, 0.0, 1.0, 0.0],     # exactly at it: not beyond
+                  [0.0, -0.2, 0.3, 0.0, 3.0, 0.0]])   # the distal segment's stroke is not known
+    e, k = forward(elastic, A), forward(lock, A)
+    assert e.yields.tolist() == [True, False, False] == k.yields.tolist()
+    np.testing.assert_array_equal(e.positions[0], e.positions[1])
+    np.testing.assert_array_equal(k.positions[0], forward(model, A[:1]).positions[0])
+    assert not np.allclose(k.positions[0], k.positions[1])
+    assert not e.locked.any() and forward(model, A).yields is None
+    # the IK's and the workspace's box: the elastic stroke inside the locks and the stroke
+    lo, hi = elastic.bounds()
+    assert (lo[1], hi[1]) == (-0.5, 0.5)
+    assert (lo[4], hi[4]) == (model.bounds()[0][4], model.bounds()[1][4])
+
+
+def test_the_elastic_stroke_survives_kinematics_json(model):
+    m = model.with_elastic({"proximal": {"push": {"Dp": 0.5}, "pull": {"Dp": -0.4}}, "distal": None})
+    back = RobotModel.from_dict(json.loads(json.dumps(m.to_dict())))
+    assert back == m and back.limit == "elastic" and back.segments[0].Dp_elastic == (-0.4, 0.5)
+    with pytest.raises(InputError, match="Dp_elastic"):
+        RobotModel.from_dict({**m.to_dict(), "segments": [{**m.to_dict()["segments"][0], "Dp_elastic": [0.4, 0.5]}]})
+    with pytest.raises(InputError, match="limit"):
+        RobotModel(model.segments, "plastic")

@@ -50,11 +50,12 @@ def cache_dir(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def coarse(paper_robot, cache_dir):
-    """The coarse ``stiffness`` result of the paper design and its solve time (cached in ``cache_dir``)."""
+    """The coarse ``stiffness`` result of the paper design on the ladder of three meshes, and its
+    solve time (cached in ``cache_dir``)."""
     from catr_fab.pipeline.fe_runs import stiffness_result
 
     t0 = time.perf_counter()
-    result = stiffness_result(paper_robot, "coarse", cache_dir=cache_dir)
+    result = stiffness_result(paper_robot, "coarse", cache_dir=cache_dir, meshes=3)
     return result, time.perf_counter() - t0
 
 
@@ -271,8 +272,13 @@ def test_report_data(coarse, paper_robot, cache_dir):
     from catr_fab.pipeline.fe_runs import stiffness_report
     from catr_fab.validation.table_iv import TABLE_IV, TABLE_IV_EI_FIT, table_iv_fast
 
-    rep = stiffness_report(paper_robot, "coarse", cache_dir=cache_dir)
+    rep = stiffness_report(paper_robot, "coarse", cache_dir=cache_dir)   # one mesh: read from the cached ladders
     assert rep["strain_map"]["svg"].startswith("<svg")
+    assert rep["convergence"] == [] and all(t["meshes"] == 1 and len(t["levels"]) == 1 for t in rep["tubes"])
+    ladder = stiffness_report(paper_robot, "coarse", cache_dir=cache_dir, meshes=3)
+    assert [len(c["levels"]) for c in ladder["convergence"]] == [3] * 4
+    for one, three in zip(rep["tubes"], ladder["tubes"]):
+        assert one["levels"] == three["levels"][-1:] and one["EI_bend"] == three["EI_bend"]
     tiv = rep["table_iv"]
     assert [r["measured"] for r in tiv["rows"]] == [m for loads in TABLE_IV.values() for m in loads.values()]
     labels = [c["label"] for c in tiv["columns"]]

@@ -173,7 +173,7 @@ def test_cli_verify_bad_csv_exit_2(tmp_path, capsys, text, message):
 def test_cli_ik_json_keys_and_unreachable(tmp_path, capsys):
     t = tmp_path / "t.csv"
     t.write_text("x,y,z\n25,-15,40\n25,-9,40\n0,0,500\n", "utf-8")
-    assert main(["ik", "--targets", str(t), "--path", "--json"]) == 0
+    assert main(["ik", "--targets", str(t), "--path", "--json", "--limit", "lock"]) == 0
     cap = capsys.readouterr()
     out = json.loads(cap.out)
     assert out["method"] == "fast"

@@ -25,7 +25,8 @@ def cmd_build(args) -> int:
 
         summary = run_build(robot, dest, options={"chord": getattr(args, "chord", None),
                                                   "step": bool(getattr(args, "step", False)),
-                                                  "workers": getattr(args, "workers", None)},
+                                                  "workers": getattr(args, "workers", None),
+                                                  "convergence": bool(getattr(args, "convergence", False))},
                             progress=progress if bar is not None else None)
     if args.json:
         emit_json(summary)
@@ -79,6 +80,10 @@ def register(sub) -> None:
                          "the STEP cache, a new one takes seconds)")
     sp.add_argument("--workers", type=_workers, default=None, metavar="N",
                     help="processes the stages may use (default: one per core); the files are the same for any N")
+    sp.add_argument("--convergence", action="store_true",
+                    help="solve each tube's FE ladder of three meshes (observed order, Richardson extrapolation, "
+                         "shown in the report) instead of its finest mesh alone; about twice the FE time when "
+                         "the tubes are not cached (docs/stiffness.md §4)")
     sp.add_argument("--quiet", action="store_true", help="no progress display")
     sp.add_argument("--json", action="store_true", help="print a JSON summary")
     sp.set_defaults(func=cmd_build)

@@ -9,29 +9,61 @@ from catr_fab.cli.common import design_arg, emit_json, length_bounds, load
 __all__ = ["register", "cmd_fk", "cmd_ik", "cmd_verify"]
 
 
+def _rows_text(rows: list[int]) -> str:
+    return f"{', '.join(map(str, rows[:10]))}{' …' if len(rows) > 10 else ''}"
+
+
+def limited_model(robot, limit: str):
+    """The kinematic model of ``robot`` under ``limit`` (``elastic`` or ``lock``, docs/stiffness.md §7).
+
+    The elastic strokes come from the FE stiffness cache.  Under ``elastic`` a segment whose tubes
+    are not cached is solved first (one line on stderr says so: seconds, once per design); under
+    ``lock`` the cached ones are used to flag the rows that yield, and nothing is solved.
+    """
+    from catr_fab.kinematics.fk import RobotModel
+    from catr_fab.pipeline.fe_runs import elastic_strokes
+
+    strokes = elastic_strokes(robot)
+    if limit == "elastic" and None in strokes.values():
+        missing = [name for name, es in strokes.items() if es is None]
+        print(f"catr-fab: solving the finite elements of segment(s) {', '.join(missing)} for the elastic stroke "
+              "(seconds; cached for the next run; --limit lock skips it)", file=sys.stderr)
+        strokes = elastic_strokes(robot, solve=True)
+    return RobotModel.from_design(robot).with_elastic(strokes, limit)
+
+
 def cmd_fk(args) -> int:
     from catr_fab.io.csvio import read_columns
-    from catr_fab.kinematics.fk import RobotModel, forward
+    from catr_fab.kinematics.fk import forward
+
+    from catr_fab.kinematics.fk import ACTUATION_COLUMNS
 
     robot = load(args)
-    model = RobotModel.from_design(robot)
-    cols = read_columns(args.inputs, model.columns, bounds=length_bounds(model.columns))
+    columns = ACTUATION_COLUMNS[: 3 * len(robot.segments)]
+    cols = read_columns(args.inputs, columns, bounds=length_bounds(columns))   # bad input before any FE
+    model = limited_model(robot, args.limit)
     import numpy as np
 
     A = np.column_stack([cols[c] for c in model.columns])
     poses = forward(model, A)
+    yields = [None] * len(A) if poses.yields is None else [bool(y) for y in poses.yields]
     rows = [
         {"x": float(p[0]), "y": float(p[1]), "z": float(p[2]),
-         "nx": float(n[0]), "ny": float(n[1]), "nz": float(n[2]), "locked": bool(lk)}
-        for p, n, lk in zip(poses.positions, poses.directions, poses.locked)
+         "nx": float(n[0]), "ny": float(n[1]), "nz": float(n[2]), "locked": bool(lk), "yields": y}
+        for p, n, lk, y in zip(poses.positions, poses.directions, poses.locked, yields)
     ]
     locked = [k for k, r in enumerate(rows) if r["locked"]]
     if locked:
-        print(f"catr-fab fk: {len(locked)} row(s) drive a segment beyond its lock (rows "
-              f"{', '.join(map(str, locked[:10]))}{' …' if len(locked) > 10 else ''}); "
+        print(f"catr-fab fk: {len(locked)} row(s) drive a segment beyond its lock (rows {_rows_text(locked)}); "
               "their poses are the locked ones", file=sys.stderr)
+    beyond = [k for k, r in enumerate(rows) if r["yields"]]
+    if beyond:
+        print(f"catr-fab fk: {len(beyond)} row(s) drive a segment beyond its elastic stroke, where a tube yields "
+              f"(rows {_rows_text(beyond)}); "
+              + ("their poses are those at the elastic stroke" if args.limit == "elastic"
+                 else "their poses are computed as asked (--limit lock)"), file=sys.stderr)
     if args.json:
-        emit_json({"design": robot.name, "poses": rows})
+        emit_json({"design": robot.name, "limit": args.limit, "elastic_stroke": _strokes(model), "poses": rows})
     else:
         sys.stdout.write("x,y,z,nx,ny,nz\n")
         for r in rows:
@@ -39,18 +71,26 @@ def cmd_fk(args) -> int:
     return 0
 
 
+def _strokes(model) -> dict:
+    """Per segment, the ``D_p`` range ``[pull, push]`` of its elastic stroke (mm), or ``None``."""
+    return {s.name: None if s.Dp_elastic is None else list(s.Dp_elastic) for s in model.segments}
+
+
 def cmd_ik(args) -> int:
     """Inverse kinematics of a targets CSV (docs/model.md §8 ``ik`` keys; per-target ``seconds``)."""
     import numpy as np
 
     from catr_fab.io.csvio import read_columns
+
     from catr_fab.kinematics.fk import RobotModel
+    from catr_fab.kinematics.ik import check_targets
 
     robot = load(args)
-    model = RobotModel.from_design(robot)
     cols = read_columns(args.targets, ("x", "y", "z"), ("nx", "ny", "nz"), bounds=length_bounds(("x", "y", "z")))
     P = np.column_stack([cols[c] for c in ("x", "y", "z")])
     N = np.column_stack([cols[c] for c in ("nx", "ny", "nz")]) if "nx" in cols else None
+    check_targets(RobotModel.from_design(robot), P, N)   # bad targets before any FE
+    model = limited_model(robot, args.limit)
     import time
 
     t0 = time.perf_counter()
@@ -71,7 +111,8 @@ def cmd_ik(args) -> int:
         print(f"catr-fab ik: {len(unreachable)} target(s) not reachable (rows {', '.join(map(str, unreachable[:10]))}"
               f"{' …' if len(unreachable) > 10 else ''}); the closest pose found is returned", file=sys.stderr)
     if args.json:
-        emit_json({"design": robot.name, "method": res.method, "path": bool(args.path),
+        emit_json({"design": robot.name, "method": res.method, "path": bool(args.path), "limit": args.limit,
+                    "elastic_stroke": _strokes(model),
                     "units": "mm, rad; direction_error in rad", "setup_seconds": setup,
                     "solutions": rows})
     else:
@@ -124,13 +165,22 @@ def cmd_verify(args) -> int:
     return 0
 
 
+def _limit_arg(sp) -> None:
+    sp.add_argument("--limit", choices=("elastic", "lock"), default="elastic",
+                    help="what bounds D_p besides the stroke: elastic (default), the locks and the elastic stroke, "
+                         "where the FE peak strain of a tube reaches its material's limit (solved on the first run "
+                         "of a design, then cached); lock, the locks alone (docs/stiffness.md §7)")
+
+
 def register(sub) -> None:
     """Add this module's subcommands to the parser."""
     sp = sub.add_parser("fk", help="forward kinematics of actuation rows")
     design_arg(sp)
     sp.add_argument("--inputs", required=True, metavar="CSV",
                     help="CSV with columns q_p,Dp_p,thetaM_p[,q_d,Dp_d,thetaM_d] (mm, rad)")
-    sp.add_argument("--json", action="store_true", help="JSON {poses: [{x,y,z,nx,ny,nz}]}")
+    _limit_arg(sp)
+    sp.add_argument("--json", action="store_true",
+                    help="JSON {limit, elastic_stroke, poses: [{x,y,z,nx,ny,nz,locked,yields}]}")
     sp.set_defaults(func=cmd_fk)
 
     sp = sub.add_parser("ik", help="inverse kinematics of target positions (and pointing directions)")
@@ -141,6 +191,7 @@ def register(sub) -> None:
                     help="fast: analytic-Jacobian LM with a global cold start (default); ga: the paper's GA")
     sp.add_argument("--path", action="store_true",
                     help="treat the rows as a path: each target warm-starts from the previous solution")
+    _limit_arg(sp)
     sp.add_argument("--json", action="store_true",
                     help="JSON {method, solutions: [{q_p..thetaM_d, position_error, direction_error, seconds}]}")
     sp.set_defaults(func=cmd_ik)

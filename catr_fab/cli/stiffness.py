@@ -21,7 +21,8 @@ def _print_result(out) -> None:
           f"({r['strain_per_curvature/fibre_distance']:.3g}× the uniform-curvature bound) at the {pk['feature']} "
           f"({pk['surface']} surface); meshes {', '.join(str(lv['elements']) for lv in t['levels'])} elements, "
           f"EI_bend {', '.join(format(lv['EI_bend'], '.5g') for lv in t['levels'])}"
-          + (", no observed order (the differences do not shrink steadily)" if t["observed_order"] is None
+          + ("; one mesh (--convergence solves the ladder of three)" if t.get("meshes", 3) == 1
+             else ", no observed order (the differences do not shrink steadily)" if t["observed_order"] is None
              else f", observed order {t['observed_order']:.2f}"
              + (f", extrapolated {t['extrapolated']['EI_bend']:.5g}" if t["extrapolated"]["EI_bend"] is not None
                 else " (outside the asymptotic range: not extrapolated)"))
@@ -51,16 +52,18 @@ def cmd_stiffness(args) -> int:
     robot = load(args)
     out_dir = output_dir(args.output, files=("stiffness.json",)) if args.output else None
     cache = False if args.no_cache else args.cache
+    meshes = 3 if args.convergence else 1
     with progress_bar(quiet_run(args), unit="meshes") as bar:
         def progress(name, done, total):
             bar.update(name, done, total, f"{name}: FE solve")
 
         shown = progress if bar is not None else None
         if args.plain:
-            recs = stiffness_records(robot, args.level, cache, shown, args.tube, kind="plain")
+            recs = stiffness_records(robot, args.level, cache, shown, args.tube, kind="plain", meshes=meshes,
+                                     workers=args.workers)
             out = plain_json(list(recs.values()), args.level)
         else:
-            out = stiffness_result(robot, args.level, cache, shown, args.tube)
+            out = stiffness_result(robot, args.level, cache, shown, args.tube, meshes=meshes, workers=args.workers)
     if out_dir is not None:
         from catr_fab.io.atomic import write_text
 
@@ -81,8 +84,13 @@ def register(sub) -> None:
     sp.add_argument("--tube", action="append", metavar="SEGMENT-TUBE",
                     help="solve only this tube, e.g. proximal-outer (repeatable; default: every tube)")
     sp.add_argument("--level", choices=("coarse", "default", "fine"), default="default",
-                    help="mesh level (each solves a ladder of three meshes): coarse (seconds), default "
-                         "(≈ 12 s for the paper's proximal outer tube), fine (minutes)")
+                    help="mesh level: coarse (seconds), default (≈ 6 s for the paper's proximal outer tube), "
+                         "fine (a minute)")
+    sp.add_argument("--convergence", action="store_true",
+                    help="solve the level's ladder of three meshes (the convergence study: observed order and "
+                         "Richardson extrapolation; about twice the time) instead of its finest mesh alone")
+    sp.add_argument("--workers", type=int, metavar="N",
+                    help="processes solving tubes side by side (default: one per core)")
     sp.add_argument("--plain", action="store_true",
                     help="solve the same tubes uncut and compare with E·π/4·(R_o⁴-R_i⁴), E·A and G·J (the solver's check)")
     sp.add_argument("-o", "--output", metavar="DIR", help="also write stiffness.json into DIR")

@@ -3,7 +3,8 @@
 A solve takes seconds per tube; a rebuild of an unchanged design must not repeat it.  Each tube
 is cached on its own, keyed by the sha256 of what its unit cell depends on — its radii, slit
 parameters but the slit count and ``E``, Poisson's ratio, the cell kind, the mesh level, the
-FE method's version (:data:`~catr_fab.physics.fe.stiffness.FE_VERSION`) and the versions of gmsh
+FE method's version (:data:`~catr_fab.physics.fe.stiffness.FE_VERSION`), the number of meshes
+solved (the finest alone, or the ladder of the convergence study) and the versions of gmsh
 and scikit-fem — and of nothing else: renaming a segment, changing a land length or the other
 segment, or lengthening it with the same pitch (more slits), re-solves nothing.  Per key, ``<key>.json`` holds the record and ``<key>.npz`` the strain
 map of the finest mesh, both written atomically.
@@ -56,8 +57,9 @@ def _versions() -> dict:
     return out
 
 
-def tube_key(tube: Tube, length: float, level: str, kind: str = "cut") -> str:
-    """sha256 (hex) of everything the tube's FE result depends on (see the module docstring)."""
+def tube_key(tube: Tube, length: float, level: str, kind: str = "cut", meshes: int = 1) -> str:
+    """sha256 (hex) of everything the tube's FE result depends on (see the module docstring);
+    ``meshes``: the level's finest mesh alone (1) or the ladder of three (3)."""
     from catr_fab.physics.fe.stiffness import FE_VERSION, LEVELS, poisson
 
     slits = asdict(tube.slits)
@@ -66,7 +68,7 @@ def tube_key(tube: Tube, length: float, level: str, kind: str = "cut") -> str:
     # length L = N (d_s + d_g) changes it (``length`` is kept in the signature for the solver's
     # sake), so a longer segment with the same slits reads the same record.
     slits.pop("N", None)
-    data = {"fe": FE_VERSION, "kind": kind, "level": asdict(LEVELS[level]),
+    data = {"fe": FE_VERSION, "kind": kind, "level": asdict(LEVELS[level]), "meshes": meshes,
             "od": tube.od, "id": tube.id, "E": tube.material.E, "nu": poisson(tube.material)[0],
             "slits": slits, "versions": _versions()}
     return digest(data)

@@ -27,6 +27,14 @@ the extra actuator travel becomes axial strain and the tip stays at the locked p
 :meth:`RobotModel.bounds` keeps ``D_p`` within both the stroke and the locks, which is the range
 the IK, the workspace and the dexterity sample.
 
+The elastic limit (docs/stiffness.md §7): a segment may also carry its elastic stroke
+``Dp_elastic = (pull < 0, push > 0)``, the ``D_p`` at which the FE peak strain of one of its
+tubes reaches the material's limit.  Under ``RobotModel.limit == "elastic"`` :func:`forward`
+bounds ``D_p`` by it as well as by the locks (a row beyond it gets the bounded pose) and
+:meth:`RobotModel.bounds` keeps the IK and the workspace inside it; under ``"lock"`` the locks
+alone bound the pose.  Either way ``Poses.yields`` says which rows ask for more than the
+elastic stroke (``None`` where it is not known).
+
 Actuation rows are ``(q_p, Dp_p, thetaM_p, q_d, Dp_d, thetaM_d)`` (docs/model.md §8), three columns per
 segment; every function is vectorised over rows.
 """
@@ -50,7 +58,9 @@ __all__ = [
     "segment_transform",
     "segment_states",
     "saturate_rows",
+    "yield_rows",
     "forward",
+    "LIMITS",
     "backbone",
     "ACTUATION_COLUMNS",
 ]
@@ -58,8 +68,12 @@ __all__ = [
 ACTUATION_COLUMNS = ("q_p", "Dp_p", "thetaM_p", "q_d", "Dp_d", "thetaM_d")
 
 
-#: Fields of one segment in ``kinematics.json`` (all required).
+#: Fields of one segment in ``kinematics.json`` (all required; ``Dp_elastic`` may be added).
 _SEGMENT_FIELDS = ("name", "d_o", "d_i", "L", "stroke", "translation", "rotation", "Dp_pull", "Dp_push")
+
+#: What may bound a segment's ``D_p`` besides its stroke: the locks alone, or the locks and the
+#: elastic stroke (module docstring).
+LIMITS = ("elastic", "lock")
 
 
 def _number(k: int, field: str, value, pair: bool):
@@ -81,6 +95,8 @@ class SegmentModel:
     Dp_pull, Dp_push : mm — the pull (``< 0``) and push (``> 0``) lock actuations: beyond them
         the segment stops bending (docs/model.md §3.4; ``Locks.Dp_range`` of
         :func:`~catr_fab.physics.slit.segment_locks`).
+    Dp_elastic : ``(pull < 0, push > 0)`` mm, the elastic stroke (module docstring), or ``None``
+        when it is not known.
     """
 
     name: str
@@ -92,6 +108,7 @@ class SegmentModel:
     rotation: tuple[float, float]
     Dp_pull: float
     Dp_push: float
+    Dp_elastic: tuple[float, float] | None = None
 
     def __post_init__(self):
         if not self.Dp_pull < 0.0:
@@ -100,18 +117,48 @@ class SegmentModel:
         if not self.Dp_push > 0.0:
             raise InputError(f"kinematic model segment {self.name!r}: Dp_push = {self.Dp_push:g} mm "
                              "must be > 0 (the push lock, docs/model.md §3.4)")
+        if self.Dp_elastic is not None and not self.Dp_elastic[0] < 0.0 < self.Dp_elastic[1]:
+            raise InputError(f"kinematic model segment {self.name!r}: Dp_elastic = {list(self.Dp_elastic)} mm "
+                             "must be [pull < 0, push > 0] (the elastic stroke, docs/stiffness.md §7)")
 
     @property
     def Dp_bounds(self) -> tuple[float, float]:
         """``D_p`` range the segment can use: ``[max(stroke_min, Dp_pull), min(stroke_max, Dp_push)]`` (mm)."""
         return (max(self.stroke[0], self.Dp_pull), min(self.stroke[1], self.Dp_push))
 
+    def Dp_range(self, limit: str) -> tuple[float, float]:
+        """The bending range under ``limit``: the locks, and under ``"elastic"`` the elastic stroke
+        too (mm; the stroke is not applied)."""
+        if limit == "elastic" and self.Dp_elastic is not None:
+            return (max(self.Dp_pull, self.Dp_elastic[0]), min(self.Dp_push, self.Dp_elastic[1]))
+        return (self.Dp_pull, self.Dp_push)
+
 
 @dataclass(frozen=True, slots=True)
 class RobotModel:
-    """The kinematic model of a robot: its segments, proximal first."""
+    """The kinematic model of a robot: its segments, proximal first.
+
+    limit : ``"lock"`` (the locks bound ``D_p``) or ``"elastic"`` (the locks and each segment's
+    ``Dp_elastic``; a segment without one is bounded by its locks).  :meth:`with_elastic` sets it.
+    """
 
     segments: tuple[SegmentModel, ...]
+    limit: str = "lock"
+
+    def __post_init__(self):
+        if self.limit not in LIMITS:
+            raise InputError(f"limit = {self.limit!r}: expected one of {', '.join(LIMITS)}")
+
+    def with_elastic(self, strokes: dict, limit: str = "elastic") -> "RobotModel":
+        """This model with the elastic strokes ``{segment name: elastic_stroke or None}`` (the
+        ``elastic_stroke`` of :func:`~catr_fab.physics.fe.summary.elastic_stroke`) and ``limit``."""
+        from dataclasses import replace
+
+        segs = []
+        for s in self.segments:
+            es = strokes.get(s.name)
+            segs.append(replace(s, Dp_elastic=None if es is None else (es["pull"]["Dp"], es["push"]["Dp"])))
+        return RobotModel(tuple(segs), limit)
 
     @classmethod
     def from_design(cls, robot: Robot) -> "RobotModel":
@@ -135,17 +182,19 @@ class RobotModel:
         """Lower and upper bounds of an actuation row (docs/model.md §6, Eq. IK_Con_Op).
 
         ``D_p`` is bounded by the stroke and by the segment's locks,
-        ``[max(stroke_min, Dp_pull), min(stroke_max, Dp_push)]`` (docs/model.md §3.4).
+        ``[max(stroke_min, Dp_pull), min(stroke_max, Dp_push)]`` (docs/model.md §3.4), and under
+        the elastic limit by its elastic stroke too.
         """
         lo, hi = [], []
         for s in self.segments:
-            d_lo, d_hi = s.Dp_bounds
+            r_lo, r_hi = s.Dp_range(self.limit)
+            d_lo, d_hi = max(s.stroke[0], r_lo), min(s.stroke[1], r_hi)
             lo += [s.translation[0], d_lo, s.rotation[0]]
             hi += [s.translation[1], d_hi, s.rotation[1]]
         return np.array(lo), np.array(hi)
 
     def to_dict(self) -> dict:
-        return {"segments": [asdict(s) for s in self.segments]}
+        return {"segments": [asdict(s) for s in self.segments], "limit": self.limit}
 
     @classmethod
     def from_dict(cls, data: dict) -> "RobotModel":
@@ -161,9 +210,10 @@ class RobotModel:
                 raise InputError(f"kinematic model: segments[{k}] lacks field(s) {', '.join(missing)} "
                                  f"(expected {', '.join(_SEGMENT_FIELDS)})")
             v = {f: _number(k, f, s[f], pair=f in ("stroke", "translation", "rotation")) for f in _SEGMENT_FIELDS[1:]}
+            elastic = None if s.get("Dp_elastic") is None else _number(k, "Dp_elastic", s["Dp_elastic"], pair=True)
             segs.append(SegmentModel(str(s["name"]), v["d_o"], v["d_i"], v["L"], v["stroke"], v["translation"],
-                                     v["rotation"], v["Dp_pull"], v["Dp_push"]))
-        return cls(tuple(segs))
+                                     v["rotation"], v["Dp_pull"], v["Dp_push"], elastic))
+        return cls(tuple(segs), str(data.get("limit", "lock")))
 
     @classmethod
     def loads(cls, text: str) -> "RobotModel":
@@ -182,12 +232,15 @@ class Poses:
     """Tip poses: ``positions (m, 3)`` mm and ``rotations (m, 3, 3)`` in the base frame.
 
     ``locked (m,)`` bool is true where some segment's ``D_p`` lay beyond its lock, so the pose is
-    the saturated one (docs/model.md §3.4).
+    the saturated one (docs/model.md §3.4).  ``yields (m,)`` bool is true where some segment's
+    ``D_p`` lay beyond its elastic stroke (under the elastic limit the pose is then the bounded
+    one); ``None`` when no segment's elastic stroke is known.
     """
 
     positions: np.ndarray
     rotations: np.ndarray
     locked: np.ndarray
+    yields: np.ndarray | None = None
 
     @property
     def directions(self) -> np.ndarray:
@@ -231,17 +284,33 @@ def _as_rows(model: RobotModel, A) -> np.ndarray:
 
 
 def saturate_rows(model: RobotModel, A) -> tuple[np.ndarray, np.ndarray]:
-    """Actuation rows with every ``D_p`` saturated at its segment's locks (docs/model.md §3.4).
+    """Actuation rows with every ``D_p`` saturated at its segment's locks (docs/model.md §3.4),
+    and under the elastic limit at its elastic stroke.
 
     Returns ``(A' (m, 3k), locked (m, k))``: ``A'`` is ``A`` with each ``D_p`` clipped to
-    ``[Dp_pull, Dp_push]`` (:func:`~catr_fab.physics.kinetostatics.saturate`; the stroke is not
+    ``Dp_range(model.limit)`` (:func:`~catr_fab.physics.kinetostatics.saturate`; the stroke is not
     applied), ``locked[:, j]`` true where segment ``j``'s ``D_p`` lay beyond a lock.
     """
-    A = _as_rows(model, A).copy()
+    A = _as_rows(model, A)
+    out = A.copy()
     locked = np.zeros((A.shape[0], len(model.segments)), bool)
     for k, s in enumerate(model.segments):
-        A[:, 3 * k + 1], locked[:, k] = saturate(A[:, 3 * k + 1], s.Dp_pull, s.Dp_push)
-    return A, locked
+        out[:, 3 * k + 1] = saturate(A[:, 3 * k + 1], *s.Dp_range(model.limit))[0]
+        locked[:, k] = saturate(A[:, 3 * k + 1], s.Dp_pull, s.Dp_push)[1]
+    return out, locked
+
+
+def yield_rows(model: RobotModel, A) -> np.ndarray | None:
+    """``(m,)`` bool: rows asking some segment for more than its elastic stroke; ``None`` when no
+    segment's elastic stroke is known."""
+    A = _as_rows(model, A)
+    known = [(k, s) for k, s in enumerate(model.segments) if s.Dp_elastic is not None]
+    if not known:
+        return None
+    out = np.zeros(A.shape[0], bool)
+    for k, s in known:
+        out |= saturate(A[:, 3 * k + 1], *s.Dp_elastic)[1]
+    return out
 
 
 def segment_states(model: RobotModel, A):
@@ -275,6 +344,7 @@ def forward(model: RobotModel, A) -> Poses:
     lock gives exactly the pose of the row with ``D_p`` at the lock, and ``Poses.locked`` says
     so.  Returns :class:`Poses` with ``m`` rows.
     """
+    yields = yield_rows(model, A)
     A, locked = saturate_rows(model, A)
     m = A.shape[0]
     R_tot = np.broadcast_to(np.eye(3), (m, 3, 3)).copy()
@@ -283,7 +353,7 @@ def forward(model: RobotModel, A) -> Poses:
         R, p = segment_transform(q, theta, alpha, L_b)
         p_tot = p_tot + np.einsum("mij,mj->mi", R_tot, p)
         R_tot = np.einsum("mij,mjk->mik", R_tot, R)
-    return Poses(positions=p_tot, rotations=R_tot, locked=locked.any(axis=1))
+    return Poses(positions=p_tot, rotations=R_tot, locked=locked.any(axis=1), yields=yields)
 
 
 def backbone(model: RobotModel, row, samples_per_segment: int = 24) -> tuple[np.ndarray, np.ndarray]:

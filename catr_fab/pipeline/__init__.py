@@ -41,6 +41,7 @@ from catr_fab.pipeline.stages import (  # noqa: F401 - re-exported: the stage fu
     stage_step,
     stage_inspect,
     stage_inspection,
+    stage_limits,
     OPTIMISE_FALLBACK_MATERIALS,
     BUILD_FRONT,
     IK_LINE,
@@ -87,6 +88,7 @@ STAGES: list[Stage] = [
 
 #: Stages that consume every other stage's results; they run after :data:`STAGES`, here.
 FINAL_STAGES: list[Stage] = [
+    Stage("limits", stage_limits, reads=("kinematics", "stiffness"), final=True),
     Stage("inspection", stage_inspection, reads=("inspect", "step"), writes=("inspect",), final=True),
     Stage("report", stage_report, reads=RESULTS, final=True),
 ]

@@ -17,36 +17,163 @@ __all__ = ["tube_record", "stiffness_records", "stiffness_result", "stiffness_re
 log = logging.getLogger("catr_fab")
 
 
-def tube_record(tube: Tube, length: float, level: str = "default", *, name: str = "tube", kind: str = "cut",
-                cache_dir=None, progress=None, solve: bool = True) -> dict | None:
-    """The FE record of one tube (:func:`catr_fab.physics.fe.tube_stiffness`), from the cache if there.
+def _folder(cache_dir) -> Path | None:
+    return None if cache_dir is False else Path(cache_dir) if cache_dir is not None else default_cache_dir()
 
-    ``record["cached"]`` says whether it was read (True) or solved now (False).  With
-    ``solve=False`` a tube that is not in the cache gives ``None`` instead of a solve.
+
+def _one_mesh(rec: dict) -> dict:
+    """A ladder's record as its finest mesh alone would give it: the same solve, so the same values."""
+    out = dict(rec)
+    out["meshes"] = 1
+    out["levels"] = rec["levels"][-1:]
+    out["observed_order"] = None
+    out["observed_orders"] = {k: None for k in rec["observed_orders"]}
+    out["extrapolated"] = {k: None for k in rec["extrapolated"]}
+    return out
+
+
+def _cached(folder: Path | None, tube: Tube, length: float, level: str, kind: str, meshes: int) -> dict | None:
+    """The cached record, or ``None``.  A one-mesh request is also met by the ladder's record."""
+    if folder is None:
+        return None
+    rec = read_record(folder, tube_key(tube, length, level, kind, meshes))
+    if rec is None and meshes == 1:
+        rec = read_record(folder, tube_key(tube, length, level, kind, 3))
+        rec = None if rec is None else _one_mesh(rec)
+    return rec
+
+
+def _store(folder: Path | None, tube: Tube, length: float, level: str, kind: str, meshes: int, rec: dict) -> None:
+    if folder is None:
+        return
+    try:
+        write_record(folder, tube_key(tube, length, level, kind, meshes), rec)   # write_bytes makes the folder
+    except OSError as exc:
+        # A cache that cannot be written (read-only, full) costs time next run, never this run.
+        log.warning("stiffness cache %s not written (%s)", folder, exc)
+
+
+class _Worker:
+    """One ``python -m catr_fab.pipeline.fe_worker`` process, asked one job at a time."""
+
+    def __init__(self):
+        import os
+        import subprocess
+        import sys
+
+        import catr_fab
+
+        env = dict(os.environ)
+        # the child imports the same catr_fab as this process, installed or not
+        root = str(Path(catr_fab.__file__).resolve().parents[1])
+        env["PYTHONPATH"] = os.pathsep.join([root] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+        self.proc = subprocess.Popen([sys.executable, "-m", "catr_fab.pipeline.fe_worker"], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, env=env)
+
+    def ask(self, job) -> dict:
+        import pickle
+
+        from catr_fab.errors import CatrFabError
+
+        pickle.dump(job, self.proc.stdin, protocol=pickle.HIGHEST_PROTOCOL)
+        self.proc.stdin.flush()
+        try:
+            status, value = pickle.load(self.proc.stdout)
+        except EOFError:
+            raise CatrFabError(f"stiffness: the process solving {job[0]} ended without an answer "
+                               f"(exit status {self.proc.wait()})") from None
+        if status == "error":
+            raise value
+        return value
+
+    def close(self) -> None:
+        self.proc.stdin.close()
+        self.proc.wait()
+
+
+def _solve_all(jobs: list, workers: int, progress=None):
+    """Yield ``(job, record)`` for every job, in the order of ``jobs``.
+
+    The tubes are solved side by side, up to ``workers`` at a time, each job in one of ``workers``
+    fresh interpreters (:mod:`catr_fab.pipeline.fe_worker`, which says why not ``multiprocessing``):
+    CHOLMOD holds the GIL, so threads alone would gain nothing (docs/stiffness.md §3), and the
+    meshing and assembly are Python too.  A thread per process hands it its jobs, in the order
+    given (largest first).  Each solves with one BLAS thread (:func:`~catr_fab.pipeline.fe_worker.solve`), so the
+    records are the same to the bit whatever the number of processes or cores.
     """
-    from catr_fab.physics.fe import tube_stiffness
+    if not jobs:
+        return
+    import queue
+    from concurrent.futures import ThreadPoolExecutor, as_completed
 
-    folder = None if cache_dir is False else Path(cache_dir) if cache_dir is not None else default_cache_dir()
-    key = tube_key(tube, length, level, kind)
-    if folder is not None:
-        rec = read_record(folder, key)
+    procs = [_Worker() for _ in range(max(1, min(workers, len(jobs))))]
+    idle: queue.Queue = queue.Queue()
+    for w in procs:
+        idle.put(w)
+
+    def run(job):
+        w = idle.get()
+        try:
+            return w.ask(job)
+        finally:
+            idle.put(w)
+
+    try:
+        with ThreadPoolExecutor(len(procs)) as pool:
+            futures = [pool.submit(run, job) for job in jobs]
+            for fut in as_completed(futures):
+                job = jobs[futures.index(fut)]
+                fut.result()
+                if progress is not None:
+                    progress(job[0], job[5], job[5])
+            records = [f.result() for f in futures]
+    finally:
+        for w in procs:
+            w.close()
+    yield from zip(jobs, records)
+
+
+def _workers(workers) -> int:
+    import os
+
+    return max(1, int(workers)) if workers is not None else max(1, os.cpu_count() or 1)
+
+
+def _records(jobs: list, level: str, kind: str, meshes: int, cache_dir, progress, solve: bool,
+             workers) -> dict[str, dict | None]:
+    """Per job ``(name, tube, length)``: the record from the cache, else solved (side by side) and cached."""
+    folder = _folder(cache_dir)
+    out: dict[str, dict | None] = {}
+    todo = []
+    for name, tube, length in jobs:
+        rec = _cached(folder, tube, length, level, kind, meshes)
         if rec is not None:
             rec["name"] = name
             rec["cached"] = True
             if progress is not None:
-                progress(name, 3, 3)
-            return rec
-    if not solve:
-        return None
-    rec = tube_stiffness(tube, length, level, name=name, kind=kind, progress=progress)
-    if folder is not None:
-        try:
-            write_record(folder, key, rec)   # write_bytes makes the folder
-        except OSError as exc:
-            # A cache that cannot be written (read-only, full) costs time next run, never this run.
-            log.warning("stiffness cache %s not written (%s)", folder, exc)
-    rec["cached"] = False
-    return rec
+                progress(name, meshes, meshes)
+        elif solve:
+            todo.append((name, tube, length, level, kind, meshes))
+        out[name] = rec
+    # largest tube first: the processes finish together more nearly
+    todo.sort(key=lambda job: -job[1].od)
+    for job, rec in _solve_all(todo, _workers(workers), progress):
+        name, tube, length = job[:3]
+        _store(folder, tube, length, level, kind, meshes, rec)
+        rec["cached"] = False
+        out[name] = rec
+    return out
+
+
+def tube_record(tube: Tube, length: float, level: str = "default", *, name: str = "tube", kind: str = "cut",
+                cache_dir=None, progress=None, solve: bool = True, meshes: int = 1) -> dict | None:
+    """The FE record of one tube (:func:`catr_fab.physics.fe.tube_stiffness`), from the cache if there.
+
+    ``record["cached"]`` says whether it was read (True) or solved now (False).  With
+    ``solve=False`` a tube that is not in the cache gives ``None`` instead of a solve.
+    ``meshes``: 1, the level's finest mesh (also read from a cached ladder), or 3, the ladder.
+    """
+    return _records([(name, tube, length)], level, kind, meshes, cache_dir, progress, solve, 1)[name]
 
 
 def _selected(robot: Robot, tubes):
@@ -64,21 +191,20 @@ def _selected(robot: Robot, tubes):
 
 
 def stiffness_records(robot: Robot, level: str = "default", cache_dir=None, progress=None, tubes=None,
-                      kind: str = "cut") -> dict[str, dict]:
-    """FE records of the robot's tubes (or of ``tubes``, names like ``proximal-outer``), cached."""
+                      kind: str = "cut", meshes: int = 1, workers=None, solve: bool = True) -> dict[str, dict | None]:
+    """FE records of the robot's tubes (or of ``tubes``, names like ``proximal-outer``), cached;
+    the tubes not in the cache are solved side by side on ``workers`` processes (default: one per
+    core).  ``meshes``: see :func:`tube_record`; with ``solve=False`` a missing tube is ``None``."""
     from catr_fab.physics.fe.summary import tube_name
 
     want = _selected(robot, tubes)
-    out = {}
-    for seg, which, tube in robot.tubes():
-        name = tube_name(seg, which)
-        if name in want:
-            out[name] = tube_record(tube, seg.length, level, name=name, kind=kind, cache_dir=cache_dir,
-                                    progress=progress)
-    return out
+    jobs = [(tube_name(seg, which), tube, seg.length) for seg, which, tube in robot.tubes()
+            if tube_name(seg, which) in want]
+    return _records(jobs, level, kind, meshes, cache_dir, progress, solve, workers)
 
 
-def stiffness_result(robot: Robot, level: str = "default", cache_dir=None, progress=None, tubes=None) -> dict:
+def stiffness_result(robot: Robot, level: str = "default", cache_dir=None, progress=None, tubes=None,
+                     meshes: int = 1, workers=None) -> dict:
     """The ``stiffness`` JSON of docs/model.md §8 for ``robot`` (every tube, or ``tubes``), cached per tube.
 
     ``progress(name, done, total)`` is called as the meshes of each tube are solved (or at once,
@@ -86,13 +212,14 @@ def stiffness_result(robot: Robot, level: str = "default", cache_dir=None, progr
     """
     from catr_fab.physics.fe.summary import stiffness_json
 
-    recs = stiffness_records(robot, level, cache_dir, progress, tubes)
+    recs = stiffness_records(robot, level, cache_dir, progress, tubes, meshes=meshes, workers=workers)
     out = stiffness_json(robot, recs, level)
     out["cached"] = {name: rec["cached"] for name, rec in recs.items()}
     return out
 
 
-def stiffness_report(robot: Robot, level: str = "default", cache_dir=None, progress=None) -> dict:
+def stiffness_report(robot: Robot, level: str = "default", cache_dir=None, progress=None, meshes: int = 1,
+                     workers=None) -> dict:
     """Everything the report's stiffness section shows (:func:`catr_fab.validation.fe_comparison.report_data`).
 
     Plain data and one SVG string: the strain map of the cell of the tube that strains most at
@@ -107,7 +234,7 @@ def stiffness_report(robot: Robot, level: str = "default", cache_dir=None, progr
 
     from catr_fab.report.fe_figures import strain_map_svg
 
-    recs = stiffness_records(robot, level, cache_dir, progress)
+    recs = stiffness_records(robot, level, cache_dir, progress, meshes=meshes, workers=workers)
     data = report_data(robot, stiffness_json(robot, recs, level), table_iv=is_bench_segment(robot.segments[0]))
     pic = data["strain_map"]
     tube = next(t for t in data["tubes"] if t["name"] == pic["tube"])
@@ -117,15 +244,15 @@ def stiffness_report(robot: Robot, level: str = "default", cache_dir=None, progr
 
 
 def elastic_strokes(robot: Robot, solve: bool = False, level: str = "default", cache_dir=None,
-                    progress=None) -> dict[str, dict | None]:
+                    progress=None, workers=None) -> dict[str, dict | None]:
     """Per segment name, its elastic stroke (:func:`catr_fab.physics.fe.summary.elastic_stroke`)
     from the FE records in the cache; ``None`` for a segment whose tubes are not there, unless
-    ``solve`` (then they are solved and cached)."""
+    ``solve`` (then they are solved, side by side, and cached)."""
     from catr_fab.physics.fe.summary import elastic_stroke, tube_name
 
+    recs = stiffness_records(robot, level, cache_dir, progress, solve=solve, workers=workers)
     out = {}
     for seg in robot.segments:
-        recs = [tube_record(seg.tube(w), seg.length, level, name=tube_name(seg, w), cache_dir=cache_dir,
-                            progress=progress, solve=solve) for w in ("outer", "inner")]
-        out[seg.name] = None if None in recs else elastic_stroke(seg, *recs)
+        pair = [recs[tube_name(seg, w)] for w in ("outer", "inner")]
+        out[seg.name] = None if None in pair else elastic_stroke(seg, *pair)
     return out

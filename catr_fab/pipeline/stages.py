@@ -15,7 +15,7 @@ from catr_fab.design.model import Robot
 from catr_fab.io.atomic import write_text
 from catr_fab.io.jsonio import dumps
 
-__all__ = ["BuildContext", "json_text", "stage_stiffness", "stage_step", "stage_tolerance", "BUILD_SWEEP_SAMPLES", "stage_job", "specimen", "SPECIMEN_SLITS", "stage_pictures", "PICTURE_CHORD", "stage_analyse", "stage_kinematics", "stage_cut", "stage_verification", "stage_optimise", "stage_ik", "stage_report_parts", "stage_report", "stage_mesh", "stage_inspect", "stage_inspection", "OPTIMISE_FALLBACK_MATERIALS", "BUILD_FRONT", "IK_LINE"]
+__all__ = ["BuildContext", "json_text", "stage_stiffness", "stage_step", "stage_tolerance", "BUILD_SWEEP_SAMPLES", "stage_job", "specimen", "SPECIMEN_SLITS", "stage_pictures", "PICTURE_CHORD", "stage_analyse", "stage_kinematics", "stage_limits", "stage_cut", "stage_verification", "stage_optimise", "stage_ik", "stage_report_parts", "stage_report", "stage_mesh", "stage_inspect", "stage_inspection", "OPTIMISE_FALLBACK_MATERIALS", "BUILD_FRONT", "IK_LINE"]
 
 log = logging.getLogger("catr_fab")
 
@@ -74,9 +74,34 @@ def stage_kinematics(ctx: BuildContext) -> list[Path]:
             "chain": "T_z(q) R_z(alpha) T_x(r) R_y(theta) T_x(-r) R_z(-alpha), r = L_b/theta (docs/model.md §6)",
         },
     }
-    write_text(ctx.out / "kinematics.json", json_text(data), durable=False)
-    ctx.results["kinematics"] = _kinematics_figure_data(ctx.robot, model, ctx.results["analyse"])
-    return [ctx.out / "kinematics.json"]
+    # kinematics.json itself is written by the final stage ``limits``, with the elastic strokes of
+    # the ``stiffness`` stage (another process): this stage feeds the report's early figures.
+    ctx.results["kinematics"] = {**_kinematics_figure_data(ctx.robot, model, ctx.results["analyse"]), "file": data}
+    return []
+
+
+def stage_limits(ctx: BuildContext) -> list[Path]:
+    """``kinematics.json``: the ``kinematics`` stage's model and conventions with each segment's
+    elastic stroke from the ``stiffness`` stage (docs/stiffness.md §7).  A final stage: the two
+    run in different processes.  The model's ``limit`` is ``elastic``, as for ``catr-fab fk``.
+    Nothing when the ``kinematics`` stage did not run."""
+    from catr_fab.kinematics.fk import RobotModel
+
+    if ctx.results.get("kinematics") is None:
+        return []
+    data = dict(ctx.results["kinematics"]["file"])
+    segments = (ctx.results.get("stiffness") or {}).get("segments") or []
+    strokes = {seg["name"]: seg["elastic_stroke"] for seg in segments}
+    model = RobotModel.from_dict(data["model"]).with_elastic(strokes, "elastic")
+    data["model"] = model.to_dict()
+    data["conventions"] = {**data["conventions"], "elastic_stroke": (
+        "Dp_elastic = [pull, push] per segment: the D_p at which the FE peak strain of one of its tubes reaches "
+        "the material's limit (docs/stiffness.md §7); under limit 'elastic' (fk, ik) D_p is bounded by it as well "
+        "as by the locks and the stroke, and a row beyond it is flagged 'yields'")}
+    data["elastic_stroke"] = {name: strokes.get(name) for name in (s.name for s in model.segments)}
+    path = ctx.out / "kinematics.json"
+    write_text(path, json_text(data), durable=False)
+    return [path]
 
 
 def _kinematics_figure_data(robot: Robot, model, analysis) -> dict:
@@ -223,18 +248,27 @@ def stage_stiffness(ctx: BuildContext) -> list[Path]:
 
     Solved once per tube and cached by what its cell depends on (``ctx.options["stiffness_cache"]``,
     else ``$CATR_FAB_CACHE/stiffness``, else the user cache folder): a rebuild of an unchanged design reads
-    the cache (≈ 0.5 s with the report's data); the first build of a design solves (≈ 35 s for the
-    paper's four tubes at the default level).
+    the cache (≈ 0.5 s with the report's data); the first build of a design solves each tube's
+    finest mesh, the tubes side by side (``ctx.options["workers"]``, else one process per core), or
+    with ``ctx.options["convergence"]`` the ladder of three meshes (docs/stiffness.md §4).
     """
     from catr_fab.pipeline.fe_runs import stiffness_report
 
     report = stiffness_report(ctx.robot, ctx.options.get("stiffness_level", "default"),
-                              ctx.options.get("stiffness_cache"))
+                              ctx.options.get("stiffness_cache"), meshes=3 if ctx.options.get("convergence") else 1,
+                              workers=ctx.options.get("workers") if ctx.options.get("parallel", True) else 1)
     data = _without_seconds({k: report[k] for k in ("method", "tubes", "segments")})
     ctx.results["stiffness"] = _without_seconds(report)
     path = ctx.out / "stiffness.json"
     write_text(path, json_text(data))
     return [path]
+
+
+#: Why the build's expected bench sweep and workspace are bounded by the locks, not the elastic
+#: stroke (docs/stiffness.md §7).
+LOCK_LIMIT_NOTE = ("D_p bounded by the stroke and the locks (catr-fab fk/ik --limit lock): these are the paper's "
+                   "experiments, which drove the tubes past the elastic stroke; the elastic stroke of each segment, "
+                   "beyond which a tube yields, is in kinematics.json (elastic_stroke)")
 
 
 def stage_verification(ctx: BuildContext) -> list[Path]:
@@ -270,12 +304,14 @@ def stage_verification(ctx: BuildContext) -> list[Path]:
                        "tip_at_Dp_max": peak_push[2:5], "tip_at_Dp_min": peak_pull[2:5],
                        "frame": "segment base frame"})
     ctx.results["verification"] = {"sweeps": sweeps, "paper_mean_error": PAPER_MEAN_ERROR, "expected": expected,
-                                   "protocol": "D_p 0 -> 2 -> -2 -> 0 mm in 0.1 mm steps, each segment alone"}
+                                   "protocol": "D_p 0 -> 2 -> -2 -> 0 mm in 0.1 mm steps, each segment alone",
+                                   "limit": "lock", "limit_note": LOCK_LIMIT_NOTE}
     P, _ = sample_tips(model, 50_000, seed=0)
     # lock-bounded (what the robot reaches) beside the paper's 170°/160° angle-limited volume
     both = paper_workspace_volumes(model, points=P, hull=False)  # hull's scipy.spatial import alone costs ~0.5 s
     ws = both["lock_bounded"]
     ws.update(paper_cm3=both["paper_cm3"], q_p="as designed (paper: inactive)", angle_limited=both["angle_limited"],
+              limit="lock", limit_note=LOCK_LIMIT_NOTE,
               note="quick voxel estimate (50k samples); converged hull/voxel study in benchmarks/README.md")
     ctx.results["workspace"] = ws
     ctx.results["workspace_points"] = P  # the report draws these; not written to any file

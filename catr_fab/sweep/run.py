@@ -318,6 +318,14 @@ def headline_outputs(base: Base) -> list[str]:
     return [f"{s.name}.theta_{d}" for s in base.segments for d in ("push", "pull")]
 
 
+#: What the sweep's strain check, one of the rules behind ``yield``, compares with the material's
+#: limit (docs/sweep.md): the uniform-curvature fibre strain at each lock, not the FE peak.
+YIELD_LIMIT = {"strain": "uniform-curvature bound at each lock (docs/model.md §3.5), not the FE peak strain",
+               "bound_by": "lock",
+               "note": "the FE peak at the spine roots is 2.7-4.7x this bound on the paper design; the elastic "
+                       "stroke (catr-fab analyse, kinematics.json) is where the FE peak reaches the limit"}
+
+
 def summarise(result: SweepResult) -> dict:
     """sweep.json: docs/model.md §8 keys ``kind, samples, seed, scheduler, metrics, yield`` and more."""
     plan = result.plan
@@ -344,6 +352,7 @@ def summarise(result: SweepResult) -> dict:
         "scheduler": result.scheduler,
         "metrics": stats.describe(Y, names),
         "yield": float(result.passed.mean()),
+        "yield_limit": YIELD_LIMIT,
         "checks": {
             "errors": {n: float(result.E[:, j].mean()) for j, n in enumerate(result.error_names)},
             "warnings": {n: float(result.W[:, j].mean()) for j, n in enumerate(result.warning_names)},

@@ -102,10 +102,13 @@ def lock_forces(result: dict) -> list[dict]:
 
 
 def convergence_table(result: dict) -> list[dict]:
-    """Per tube: its three meshes (coarsest first), the observed order and Richardson's values."""
+    """Per tube solved on a ladder: its three meshes (coarsest first), the observed order and
+    Richardson's values.  A tube solved on its finest mesh alone has no row."""
     out = []
     for t in result["tubes"]:
         lv = t["levels"]
+        if len(lv) < 2:
+            continue
         out.append({"name": t["name"], "layers": t["layers"], "levels": lv, "observed_order": t["observed_order"],
                     "observed_orders": t["observed_orders"], "extrapolated": t["extrapolated"],
                     "finest_change": {k: abs(lv[-1][k] - lv[-2][k]) / abs(lv[-1][k])

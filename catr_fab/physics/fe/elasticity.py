@@ -37,6 +37,9 @@ class P2Space:
 
     nodes : int — P2 nodes (vertices, then edge midpoints); ``3 · nodes`` degrees of freedom.
     locations : (nodes, 3) float, mm.  element_nodes : (10, elements) int.
+    columns : (nodes,) int — the column through the wall each node lies on: nodes with the same
+    place ``(u, v)`` in the unrolled pattern share it (an edge's middle node has the mean place of
+    its two ends, so the middles of a column's edges fall on it too).
 
     The elements are curved (isoparametric, ``skfem.MeshTet2``): each edge's midpoint node is
     the image of the edge's midpoint in the unrolled coordinates ``(u, v, r)``, so the tube's
@@ -52,11 +55,13 @@ class P2Space:
 
         self.volume = volume
         mesh = MeshTet(np.ascontiguousarray(volume.points.T), np.ascontiguousarray(volume.tets.T))
+        a, b = mesh.edges
+        place = np.vstack([volume.uvr[:, :2], (volume.uvr[a, :2] + volume.uvr[b, :2]) / 2.0])
+        self.columns = np.unique(place, axis=0, return_inverse=True)[1].ravel()
         intorder = 2
         if curved:
             m2 = MeshTet2.from_mesh(mesh)
             nv = mesh.nvertices
-            a, b = mesh.edges
             uvr = volume.uvr
             u = (uvr[a, 0] + uvr[b, 0]) / 2.0
             v = (uvr[a, 1] + uvr[b, 1]) / 2.0

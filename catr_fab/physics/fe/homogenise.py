@@ -48,7 +48,7 @@ import scipy.sparse as sp
 from catr_fab.errors import CatrFabError
 from catr_fab.physics.fe.elasticity import P2Space, stiffness_matrix
 
-__all__ = ["MACRO", "CellResponse", "periodic_cell", "plate_compliance", "factorise"]
+__all__ = ["MACRO", "CellResponse", "periodic_cell", "plate_compliance", "factorise", "column_rank"]
 
 #: The macroscopic strains, in the order of :attr:`CellResponse.D`.
 MACRO = ("axial", "bend", "lateral", "twist")
@@ -59,17 +59,50 @@ _MATCH = 1e-8
 _RESIDUAL = 1e-8
 
 
-def factorise(A: sp.spmatrix):
-    """Cholesky factor of a symmetric positive definite ``A``: CHOLMOD, supernodal, AMD ordering.
+def column_rank(A: sp.spmatrix, columns: np.ndarray) -> np.ndarray:
+    """A fill-reducing rank of ``A``'s unknowns that keeps each column through the wall together.
+
+    ``columns[k]``: the column (in-plane place, docs/stiffness.md §3) of unknown ``k``.  The
+    columns' adjacency graph (a 2D graph, 15 times smaller than ``A``'s on the default level) is
+    ordered by CHOLMOD's nested dissection; every unknown of a column takes its column's rank.
+    Sorting the unknowns by rank (then by index) gives the order.  On the default level's largest
+    half its factor has 28M entries and takes 1.4 s (ordering 0.2 s), against 31M and 1.6 s for
+    approximate minimum degree on the whole graph.
+    """
+    from sksparse.cholmod import analyze
+
+    n = A.shape[0]
+    _, col = np.unique(columns, return_inverse=True)
+    col = col.ravel()
+    S = sp.csr_matrix((np.ones(n), (np.arange(n), col)), shape=(n, int(col.max()) + 1))
+    pattern = A.copy()
+    pattern.data = np.ones_like(pattern.data)
+    graph = (S.T @ pattern @ S).tocsc()
+    rank = np.empty(graph.shape[0], dtype=np.int64)
+    rank[analyze(graph, mode="simplicial", ordering_method="nesdis").P()] = np.arange(graph.shape[0])
+    return rank[col]
+
+
+def factorise(A: sp.spmatrix, ordering: str = "amd"):
+    """Cholesky factor of a symmetric positive definite ``A``: CHOLMOD, supernodal.
 
     Why this solver (docs/stiffness.md §3, "The solver"): once the rigid motions are pinned the
     reduced stiffness is symmetric positive definite, so a Cholesky factor ``P A Pᵀ = L Lᵀ``
     needs no pivoting and stores one triangle where SuperLU's LU stores two, and CHOLMOD's
-    supernodal kernels run on BLAS.  On the default level's largest half (110k unknowns): 2.1 s
-    and a factor of 31M entries, against SuperLU's 8.0 s and 59M.  The simplicial Cholesky
-    solvers (cholespy, qdldl) took 8.5–9 s, smoothed-aggregation CG (pyamg) 72 s.  The ordering
-    is named rather than CHOLMOD's default (which may switch to METIS) so that the factor, and
-    so the last digits of the results, are the same wherever it runs.
+    supernodal kernels run on BLAS.  On the default level's largest half (110k unknowns, in the
+    order of :func:`column_rank`): 1.4 s and a factor of 28M entries, against SuperLU's 8.0 s and
+    59M.  The simplicial Cholesky solvers (cholespy, qdldl) took 8.5–9 s, smoothed-aggregation CG
+    (pyamg) 72 s.
+
+    ``ordering``: ``"amd"`` (approximate minimum degree) or ``"natural"`` (``A`` comes ordered,
+    as :func:`periodic_cell` orders it).  It is named rather than CHOLMOD's default (which may
+    switch between orderings) so that the factor, and so the last digits of the results, are the
+    same wherever it runs.
+
+    CHOLMOD's supernodal factorisation runs GNU OpenMP parallel regions, whose thread team does
+    not survive a fork: a process forked after this one factorised waits for ever in its own
+    first factorisation.  So the solves of a design run in fresh processes
+    (:mod:`catr_fab.pipeline.fe_runs`), never in a forked one.
 
     Returns a callable: ``factorise(A)(B)`` solves ``A X = B``.  Raises :class:`CatrFabError`
     when ``A`` is not positive definite (a rigid motion left free).
@@ -77,14 +110,14 @@ def factorise(A: sp.spmatrix):
     from sksparse.cholmod import CholmodNotPositiveDefiniteError, cholesky
 
     try:
-        return cholesky(A.tocsc(), ordering_method="amd", mode="supernodal")
+        return cholesky(A.tocsc(), ordering_method=ordering, mode="supernodal")
     except CholmodNotPositiveDefiniteError as exc:
         raise CatrFabError(f"stiffness: the reduced stiffness is not positive definite ({exc})") from None
 
 
-def _solve(A, B):
+def _solve(A, B, ordering: str = "amd"):
     """``A⁻¹ B`` by :func:`factorise`, refused if its relative residual exceeds :data:`_RESIDUAL`."""
-    X = factorise(A)(np.ascontiguousarray(B))
+    X = factorise(A, ordering)(np.ascontiguousarray(B))
     res = np.linalg.norm(A @ X - B) / max(np.linalg.norm(B), 1e-300)
     if not res < _RESIDUAL:
         raise CatrFabError(f"stiffness: direct solve residual {res:.2e} exceeds {_RESIDUAL:g}")
@@ -215,7 +248,11 @@ def periodic_cell(space: P2Space, E: float, nu: float, K: sp.spmatrix | None = N
         jobs[name] = (list(macro), free)
     # One half after the other: CHOLMOD holds the GIL (threads gain nothing, docs/stiffness.md §3),
     # and each half's matrix and factor are freed before the next is built.
-    solved = {name: _solve(Kqq[:, free][free], -KqE[np.ix_(free, m)]) for name, (m, free) in jobs.items()}
+    # Each half's unknowns in the columns' nested-dissection order (column_rank), so the sliced
+    # matrix comes ordered and its factor needs no permutation of its own.
+    rank = column_rank(Kqq, np.repeat(space.columns[indep], 3))
+    jobs = {name: (m, free[np.lexsort((free, rank[free]))]) for name, (m, free) in jobs.items()}
+    solved = {name: _solve(Kqq[:, free][free], -KqE[np.ix_(free, m)], "natural") for name, (m, free) in jobs.items()}
     D = np.zeros((4, 4))
     cases, dofs = {}, 0
     for name, (m, free) in jobs.items():

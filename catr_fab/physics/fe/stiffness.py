@@ -1,6 +1,6 @@
 """Finite-element stiffness and peak strain of one patterned tube (docs/stiffness.md).
 
-For each tube: a ladder of three meshes of the periodic unit cell (:mod:`~catr_fab.physics.fe.cell`,
+For each tube: its level's finest mesh, or a ladder of three meshes of the periodic unit cell (:mod:`~catr_fab.physics.fe.cell`,
 :mod:`~catr_fab.physics.fe.volume`), each solved by :func:`~catr_fab.physics.fe.homogenise.periodic_cell`;
 the finest gives the reported values, the three give the observed order and a Richardson
 extrapolation (:mod:`~catr_fab.physics.fe.convergence`).  The peak strain is the largest von
@@ -28,12 +28,13 @@ from catr_fab.physics.fe.elasticity import p2_space, vertex_strain
 from catr_fab.physics.fe.homogenise import periodic_cell
 from catr_fab.physics.fe.volume import extrude
 
-__all__ = ["FE_VERSION", "POISSON", "poisson", "Level", "LEVELS", "LADDER_RATIO", "level_sizing",
+__all__ = ["FE_VERSION", "POISSON", "poisson", "Level", "LEVELS", "LADDER_RATIO", "MESHES", "level_sizing",
            "tube_stiffness", "closed_forms", "locate_peak"]
 
 #: Bumped whenever a change of method changes the numbers (part of the cache key).  fe-3: the
-#: solves are CHOLMOD's Cholesky instead of SuperLU's LU (the same values to 3e-10).
-FE_VERSION = "fe-3"
+#: solves are CHOLMOD's Cholesky instead of SuperLU's LU (the same values to 3e-10); fe-4: in the
+#: columns' nested-dissection order instead of AMD's (the same values to rounding).
+FE_VERSION = "fe-4"
 
 #: Poisson's ratio by material name: 304 stainless 0.29 (handbook, annealed and cold-worked
 #: alike); superelastic NiTi 0.33 (austenite, manufacturers' data).
@@ -165,42 +166,52 @@ def _solve_mesh(tube: Tube, length: float, sizing: Sizing, layers: int, kind: st
     return out
 
 
+#: The meshes :func:`tube_stiffness` may solve: the level's finest alone, or the ladder of three.
+MESHES = (1, 3)
+
+
 def tube_stiffness(tube: Tube, length: float, level: str = "default", *, name: str = "tube", kind: str = "cut",
-                   progress=None) -> dict:
-    """FE stiffness of ``tube`` at ``level`` from a ladder of three meshes (docs/stiffness.md).
+                   progress=None, meshes: int = 3) -> dict:
+    """FE stiffness of ``tube`` at ``level`` from its finest mesh, with the convergence study of a
+    ladder of three meshes when ``meshes = 3`` (docs/stiffness.md §4).
 
     Parameters
     ----------
     tube : Tube.  length : float, mm — the segment's patterned length.
     level : a key of :data:`LEVELS`.  name : the tube's name in the output (``segment-tube``).
     kind : ``"cut"`` (the tube), ``"plain"`` (the same tube uncut) or ``"strip"`` (its spine alone).
-    progress : optional ``callable(name, done, total)`` called after each mesh of the ladder.
+    progress : optional ``callable(name, done, total)`` called after each mesh.
+    meshes : 3 (the ladder: observed order and Richardson extrapolation) or 1 (the finest mesh
+        alone: the same values, to the bit, in about half the time; no order, no extrapolation).
 
     Returns
     -------
     dict — ``name``, ``EI_bend``, ``EI_lateral`` (N mm²), ``EA`` (N), ``GJ`` (N mm²),
-    ``neutral_axis`` (mm), ``strain_per_curvature`` (mm), ``peak`` (where), ``levels`` (coarsest
-    first), ``observed_order``, ``extrapolated``, ``closed_forms``, ``material``, ``E``, ``nu``, and
-    ``_map`` (the finest mesh's strain map; not JSON: the caller keeps or drops it).
+    ``neutral_axis`` (mm), ``strain_per_curvature`` (mm), ``peak`` (where), ``meshes``, ``levels``
+    (coarsest first), ``observed_order``, ``extrapolated`` (``None`` with one mesh),
+    ``closed_forms``, ``material``, ``E``, ``nu``, and ``_map`` (the finest mesh's strain map; not
+    JSON: the caller keeps or drops it).
     """
     if level not in LEVELS:
         raise ValueError(f"level = {level!r}: expected one of {tuple(LEVELS)}")
+    if meshes not in MESHES:
+        raise ValueError(f"meshes = {meshes!r}: expected one of {MESHES}")
     lv = LEVELS[level]
     E = float(tube.material.E)
     nu, nu_source = poisson(tube.material)
     finest = level_sizing(tube, lv.scale)
     runs = []
     t0 = time.perf_counter()
-    for k in range(3):
+    for k in range(3 - meshes, 3):
         sizing = finest.scaled(LADDER_RATIO ** (2 - k))
         runs.append(_solve_mesh(tube, length, sizing, lv.layers, kind, E, nu, want_map=(k == 2)))
         if progress is not None:
-            progress(name, k + 1, 3)
+            progress(name, len(runs), meshes)
     fine = runs[-1]
     h = tuple(r["h"] for r in runs[::-1])
     extrap, orders = {}, {}
     for key in ("EI_bend", "EI_lateral", "strain_per_curvature"):
-        orders[key], extrap[key] = richardson(h, tuple(r[key] for r in runs[::-1]))
+        orders[key], extrap[key] = richardson(h, tuple(r[key] for r in runs[::-1])) if meshes == 3 else (None, None)
     u, v, r = fine["_peak_uvr"]
     out = {
         "name": name, "kind": kind, "level": level, "layers": lv.layers,
@@ -208,7 +219,7 @@ def tube_stiffness(tube: Tube, length: float, level: str = "default", *, name: s
         "EI_bend": fine["EI_bend"], "EI_lateral": fine["EI_lateral"], "EA": fine["EA"], "GJ": fine["GJ"],
         "neutral_axis": fine["neutral_axis"], "strain_per_curvature": fine["strain_per_curvature"],
         "peak": locate_peak(tube, length, u, v, r) if kind == "cut" else {"u": u, "v": v, "r": r},
-        "levels": [{k: x for k, x in run.items() if not k.startswith("_")} for run in runs],
+        "meshes": meshes, "levels": [{k: x for k, x in run.items() if not k.startswith("_")} for run in runs],
         "observed_order": orders["EI_bend"], "observed_orders": orders,
         "extrapolated": extrap, "closed_forms": closed_forms(tube),
         "seconds": time.perf_counter() - t0, "_map": fine["_map"],

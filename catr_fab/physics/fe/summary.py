@@ -24,11 +24,12 @@ __all__ = ["METHOD", "tube_json", "segment_summary", "elastic_stroke", "stiffnes
 METHOD = ("linear-elastic finite elements (scikit-fem, 10-node tetrahedra) on the exact cut geometry: the "
           "unrolled pattern triangulated (gmsh) and extruded radially through the wall; periodic unit cell "
           "of one slit pitch with imposed macroscopic axial strain, curvatures and twist (first-order beam "
-          "homogenisation); direct sparse Cholesky solve (CHOLMOD); three meshes per tube, Richardson extrapolation")
+          "homogenisation); direct sparse Cholesky solve (CHOLMOD); each tube's finest mesh of the level, or with --convergence three "
+          "meshes per tube and Richardson extrapolation")
 
 #: Keys of a tube record that go into the JSON (the rest is working data).
 _TUBE_KEYS = ("name", "kind", "level", "layers", "material", "E", "nu", "nu_source", "EI_bend", "EI_lateral",
-              "EA", "GJ", "neutral_axis", "strain_per_curvature", "peak", "levels", "observed_order",
+              "EA", "GJ", "neutral_axis", "strain_per_curvature", "peak", "meshes", "levels", "observed_order",
               "observed_orders", "extrapolated", "closed_forms", "seconds")
 
 
@@ -154,8 +155,9 @@ def stiffness_json(robot: Robot, records: dict[str, dict], level: str) -> dict:
         "notes": [
             "EI_bend, EI_lateral, GJ: each with the other resultants zero; EI_bend is about the tube's own "
             "neutral axis (axial force zero), as E I of the paper's statics; EA through that axis",
-            "values are the finest of three meshes; 'extrapolated' is Richardson's estimate of the mesh limit at "
-            "the same number of element layers through the wall",
+            "values are the finest mesh of the level; with three meshes ('meshes': 3, the convergence study of "
+            "catr-fab stiffness --convergence) 'extrapolated' is Richardson's estimate of the mesh limit at the same "
+            "number of element layers through the wall; with one mesh there is no observed order (null)",
             "peak strain: von Mises equivalent strain σ_vm/E (nodal average) under unit curvature in the spine "
             "plane; at a lock it is this times θ/L — linear elastic, no contact before the lock, so beyond the "
             "material's limit it says the tube yields, not by how much",
