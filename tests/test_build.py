@@ -117,6 +117,17 @@ def test_the_layout_keeps_linked_stages_together_and_balances_the_rest():
     assert max(loads) < 0.6 * total
 
 
+def test_a_cold_stiffness_cache_gives_the_solves_a_process_of_their_own():
+    """With the FE to solve (its cold cost, 16 CPU s), the stiffness stage is alone in its process
+    and the stages that shared it move beside the figures; warm, it shares one as before."""
+    from catr_fab.pipeline.layout import plan
+
+    cold = plan(build.STAGES, 2, {"stiffness_cold": True})
+    assert [[s.name for s in p] for p in cold.away] == [["stiffness"]]
+    warm = plan(build.STAGES, 2, {"stiffness_cold": False})
+    assert any("stiffness" in [s.name for s in p] and len(p) > 1 for p in warm.away)
+
+
 def test_a_stage_that_writes_what_it_did_not_declare_fails():
     from catr_fab.pipeline.layout import Stage, check_declarations
 

@@ -71,7 +71,8 @@ STAGES: list[Stage] = [
     Stage("cut", stage_cut, writes=("cut",), cost=1.7),
     Stage("job", stage_job, writes=("job",), cost=0.6),
     Stage("tolerance", stage_tolerance, writes=("tolerance",), cost=0.2),
-    Stage("stiffness", stage_stiffness, writes=("stiffness",), cost=1.1),
+    # cold: the four tubes of the paper design, 16 CPU seconds (benchmarks/README.md, "Finite elements")
+    Stage("stiffness", stage_stiffness, writes=("stiffness",), cost=1.1, cold_cost=16.0),
     Stage("optimise", stage_optimise, writes=("optimise",), cost=2.4),
     Stage("verification", stage_verification, writes=("verification", "workspace", "workspace_points", "statics"),
           cost=1.0),
@@ -250,6 +251,12 @@ def run_build(robot: Robot, dest: Path, options: dict | None = None, progress=No
         import multiprocessing
 
         workers = workers_of(options)
+        if "stiffness_cold" not in options:
+            from catr_fab.pipeline.fe_runs import all_cached
+
+            options["stiffness_cold"] = not all_cached(robot, options.get("stiffness_level", "default"),
+                                                       options.get("stiffness_cache"),
+                                                       3 if options.get("convergence") else 1)
         layout = plan(STAGES, workers, options)
         pools, futures = [], []
         home_options = {"mesh_workers": max(1, workers - len(layout.away)), **options}

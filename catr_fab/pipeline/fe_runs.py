@@ -12,7 +12,7 @@ from pathlib import Path
 from catr_fab.design.model import Robot, Tube
 from catr_fab.io.stiffness_cache import default_cache_dir, read_record, tube_key, write_record
 
-__all__ = ["tube_record", "stiffness_records", "stiffness_result", "stiffness_report", "elastic_strokes"]
+__all__ = ["tube_record", "stiffness_records", "all_cached", "stiffness_result", "stiffness_report", "elastic_strokes"]
 
 log = logging.getLogger("catr_fab")
 
@@ -201,6 +201,17 @@ def stiffness_records(robot: Robot, level: str = "default", cache_dir=None, prog
     jobs = [(tube_name(seg, which), tube, seg.length) for seg, which, tube in robot.tubes()
             if tube_name(seg, which) in want]
     return _records(jobs, level, kind, meshes, cache_dir, progress, solve, workers)
+
+
+def all_cached(robot: Robot, level: str = "default", cache_dir=None, meshes: int = 1) -> bool:
+    """Whether every tube of ``robot`` is in the cache (so a build's stiffness stage solves nothing);
+    reads only the records' names, not the records."""
+    folder = _folder(cache_dir)
+    if folder is None:
+        return False
+    keys = [(tube_key(tube, seg.length, level, "cut", meshes), tube_key(tube, seg.length, level, "cut", 3))
+            for seg, _which, tube in robot.tubes()]
+    return all(any((folder / f"{k}.json").exists() for k in pair[: 1 if meshes == 3 else 2]) for pair in keys)
 
 
 def stiffness_result(robot: Robot, level: str = "default", cache_dir=None, progress=None, tubes=None,

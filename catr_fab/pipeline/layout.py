@@ -30,6 +30,8 @@ class Stage:
     final : runs after every other stage, in the build's own process.
     opt_in : the build option that turns the stage on (``step``); without it the stage does
         nothing and the layout counts it as free.
+    cold_cost : what the stage costs when its cache cannot answer (CPU seconds, the same
+        measure), used instead of ``cost`` when the build option ``f"{name}_cold"`` is true.
     """
 
     name: str
@@ -39,10 +41,16 @@ class Stage:
     cost: float = 0.0
     final: bool = False
     opt_in: str | None = None
+    cold_cost: float | None = None
 
     def cost_with(self, options: dict) -> float:
-        """The declared cost, or 0 when the stage is opt-in and ``options`` leave it off."""
-        return 0.0 if self.opt_in is not None and not options.get(self.opt_in) else self.cost
+        """The declared cost; its ``cold_cost`` when ``options`` say its cache is cold; 0 when the
+        stage is opt-in and ``options`` leave it off."""
+        if self.opt_in is not None and not options.get(self.opt_in):
+            return 0.0
+        if self.cold_cost is not None and options.get(f"{self.name}_cold"):
+            return self.cold_cost
+        return self.cost
 
 
 @dataclass(frozen=True, slots=True)
