@@ -575,3 +575,86 @@ def test_outputs_have_no_nan_or_infinity(tmp_path, results):
     front = results["SS304"].segments[0].front
     assert front.eps[0] is None and all(e is None or math.isfinite(e) for e in front.eps)
     assert (tmp_path / "SS304" / "pareto.csv").read_text().splitlines()[1].split(",")[3] == ""
+
+
+# ------------------------------------------------------------ the FE strain loop (docs/model.md §5.6)
+
+
+def _fake_fe(k_true):
+    """An FE stand-in whose peak strain per curvature is ``k_true`` times the uniform bound's fibre distance."""
+    calls = []
+
+    def fe(segment):
+        calls.append(segment)
+        return {w: {"strain_per_curvature": k_true * float(spine_fibre_distance(
+                    segment.tube(w).R_o, segment.tube(w).R_i, segment.tube(w).slits.beta)),
+                    "peak": {"feature": "spine root"}, "material": segment.tube(w).material.name}
+                for w in ("outer", "inner")}
+    return fe, calls
+
+
+def test_the_fe_loop_raises_k_until_the_chosen_design_is_within_the_limit(paper_robot):
+    """With a concentration of 3 the first front (k = 1) overshoots; the second, solved with the
+    FE's k, is within the limit at both locks, and the summary says so."""
+    robot = dataclasses.replace(paper_robot, segments=paper_robot.segments[:1])
+    fe, calls = _fake_fe(3.0)
+    res = optimise_robot(with_material(robot, "NiTi"), max_points=8, relaxation=False, strain_fe=fe)
+    loop = res.summary["segments"][0]["fe_loop"]
+    assert res.summary["segments"][0]["strain_model"] == "fe"
+    assert loop["iterations"] == 2 == len(calls)
+    assert loop["steps"][0]["k_used"] == [1.0, 1.0] and not loop["steps"][0]["within"]
+    assert loop["k"] == pytest.approx([3.0, 3.0], rel=1e-12) and loop["k_used"] == pytest.approx([3.0, 3.0])
+    limit = MATERIALS["NiTi"].strain_limit
+    for d in ("push", "pull"):
+        assert all(e <= limit * (1 + 1e-6) for e in loop["fe_strain_at_locks"][d])
+    # the elastic stroke of the chosen design: where k × the bound reaches the limit, within the locks
+    es = loop["elastic_stroke"]["push"]
+    assert es["lock_first"] and 0 < es["Dp"] and es["feature"] == "spine root"
+    chosen = res.segments[0].chosen
+    # the chosen design's strain is k times the uniform bound, and its constraint rows check that
+    row = next(c for c in chosen.constraints if c["name"] == "strain.outer")
+    assert row["value"] == pytest.approx(chosen.strain[0]) and row["ok"]
+    seg = res.robot.segments[0]
+    c = float(spine_fibre_distance(seg.outer.R_o, seg.outer.R_i, seg.outer.slits.beta))
+    assert chosen.strain[0] == pytest.approx(3.0 * c * chosen.theta_up / seg.length, rel=1e-9)
+
+
+def test_without_the_fe_the_loop_is_the_uniform_bound(paper_robot):
+    robot = dataclasses.replace(paper_robot, segments=paper_robot.segments[:1])
+    res = optimise_robot(with_material(robot, "NiTi"), max_points=8, relaxation=False)
+    s = res.summary["segments"][0]
+    assert s["strain_model"] == "uniform" and s["fe_loop"] is None
+    assert any("uniform-curvature bound (k = 1)" in n for n in res.summary["notes"])
+
+
+def test_a_concentration_no_design_survives_names_the_least_fe_strain(paper_robot):
+    robot = dataclasses.replace(paper_robot, segments=paper_robot.segments[:1])
+    fe, _ = _fake_fe(40.0)
+    with pytest.raises(InputError, match=r"least FE peak strain .* k = 40 outer, 40 inner") as err:
+        optimise_robot(with_material(robot, "NiTi"), max_points=8, relaxation=False, strain_fe=fe)
+    assert "\n" not in str(err.value)
+
+
+@pytest.mark.slow
+def test_optimise_designs_against_the_fe_strain_for_each_material(tmp_path, capsys):
+    """NiTi returns designs whose FE peak strain at both locks, solved again independently from
+    the written design.toml, is within 6 %; the two 304 tempers exit 2 with one line naming the
+    least FE strain reachable."""
+    from catr_fab.io.design_toml import load_design
+    from catr_fab.pipeline.fe_runs import stiffness_result
+
+    assert main(["optimise", "-o", str(tmp_path / "niti"), "--material", "NiTi", "--points", "8", "--quiet",
+                 "--json"]) == 0
+    import json
+
+    summary = json.loads(capsys.readouterr().out)
+    assert all(s["strain_model"] == "fe" and 1 <= s["fe_loop"]["iterations"] <= 6 for s in summary["segments"])
+    designed = load_design(tmp_path / "niti" / "design.toml")
+    fresh = stiffness_result(designed, cache_dir=False)       # not the optimiser's records: solved again
+    for seg in fresh["segments"]:
+        for d in ("push", "pull"):
+            assert seg["strain_at_lock"][d] <= MATERIALS["NiTi"].strain_limit * (1 + 1e-6), (seg["name"], d)
+    for material in ("SS304-spring", "SS304"):
+        rc = main(["optimise", "-o", str(tmp_path / material), "--material", material, "--points", "8", "--quiet"])
+        err = capsys.readouterr().err
+        assert rc == 2 and err.count("\n") == 1 and "least FE peak strain" in err, err

@@ -22,9 +22,18 @@ def cmd_optimise(args) -> int:
         def progress(k, done, total):
             bar.update(k, done, total, f"{robot.segments[k].name}: tracing the front")
 
+        from catr_fab.pipeline.fe_runs import segment_strain
+
+        def fe_of(segment):
+            if bar is not None:
+                bar.update(segment.name, 0, 1, f"{segment.name}: FE of the chosen design")
+            return segment_strain(segment)
+
+        strain_fe = fe_of if args.strain == "fe" and args.formulation == "physical" else None
+
         result = optimise_checked(robot, args.formulation, pick=pick, material=args.material,
                                   kerf=args.kerf, max_points=args.points, theta_max=args.theta_max,
-                                  progress=progress if bar is not None else None)
+                                  progress=progress if bar is not None else None, strain_fe=strain_fe)
     from catr_fab.report.pareto import front_files
 
     files, summary = write_optimise_outputs(result, out, front_files(result))
@@ -38,6 +47,16 @@ def cmd_optimise(args) -> int:
             f"push lock θ_up {c['theta_up_deg']:.1f}° (D_p {c['Dp_for_theta_up']:+.3f} mm), pull lock "
             f"{c['theta_pull_deg']:.1f}° (D_p {c['Dp_pull']:+.3f} mm), f1 {c['f1']:.4g} mm, "
             f"f2 {c['f2']:.4g} mm⁻⁴, strain {c['strain_outer']:.3%}/{c['strain_inner']:.3%}\n")
+        fl = s.get("fe_loop")
+        if fl:
+            fs = fl["fe_strain_at_locks"]
+            sys.stdout.write(
+                f"  FE strain loop: {fl['iterations']} FE solve(s), final k {fl['k'][0]:.3g} (outer) / "
+                f"{fl['k'][1]:.3g} (inner); FE peak at the push lock {fs['push'][0]:.3%}/{fs['push'][1]:.3%}, "
+                f"pull lock {fs['pull'][0]:.3%}/{fs['pull'][1]:.3%}; elastic stroke |D_p| ≤ "
+                f"{fl['elastic_stroke']['push']['Dp']:.3f} mm ("
+                + ("the locks come first" if fl["elastic_stroke"]["push"]["lock_first"]
+                   and fl["elastic_stroke"]["pull"]["lock_first"] else "yields before a lock") + ")\n")
         for note in s["notes"]:
             sys.stdout.write(f"  note: {note}\n")
     for note in summary["notes"]:
@@ -65,6 +84,10 @@ def register(sub) -> None:
                     help="laser kerf: d_s ≥ kerf and every feature ≥ kerf (default 0.01 mm)")
     sp.add_argument("--theta-max", type=float, metavar="DEG",
                     help="physical: cap θ_up (e.g. 180, where the slit-closure model is unverified)")
+    sp.add_argument("--strain", choices=("fe", "uniform"), default="fe",
+                    help="physical: the strain at the locks from the FE peak of the chosen design, refined until "
+                         "it is within the limit (default; seconds of FE per step, cached), or the "
+                         "uniform-curvature bound (docs/model.md §5.6)")
     sp.add_argument("--points", type=int, default=120, metavar="N",
                     help="most ε-steps per front (the paper's 0.01 steps when they fit; default 120)")
     sp.add_argument("--quiet", action="store_true", help="no progress display")

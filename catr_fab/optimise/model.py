@@ -116,6 +116,10 @@ class Formulation:
     stroke_push : ``stroke[1]``, the largest push (physical: ``K ≤ stroke_push``): the paper's
         ``θ_U`` is the push lock, reached at ``D_p = +K`` (docs/model.md §3.4).
     strain_limit : ``(outer, inner)`` material limits (physical).
+    strain_factor : ``(outer, inner)`` strain concentration ``k``: the strain at a lock is ``k`` times
+        the uniform-curvature bound of :func:`~catr_fab.physics.kinetostatics.spine_strain`
+        (physical; 1 = that bound; the FE loop of :func:`catr_fab.optimise.run.optimise_robot`
+        sets it to the FE peak over the bound, docs/model.md §5.6).
     theta_max : optional cap on ``θ_U`` (rad; physical), e.g. π where the slit-closure model
         stops being verified (check ``lock-model``); ``inf`` by default.
     beta_max : upper bound of ``β`` (paper: ``2π - PAPER_BETA_MARGIN``; physical: ``2π``).
@@ -129,6 +133,7 @@ class Formulation:
     kerf: float = 0.0
     stroke_push: float = math.inf
     strain_limit: tuple[float, float] = (math.inf, math.inf)
+    strain_factor: tuple[float, float] = (1.0, 1.0)
     theta_max: float = math.inf
     beta_max: float = TWO_PI
     bounds: dict = field(default_factory=lambda: dict(TABLE1_BOUNDS))
@@ -145,8 +150,9 @@ class Formulation:
 
 
 def formulation_for(segment: Segment, kind: str, min_feature: float, kerf: float,
-                    theta_max: float = math.inf) -> Formulation:
-    """The :class:`Formulation` of one segment: its push stroke and its tubes' strain limits."""
+                    theta_max: float = math.inf, strain_factor: tuple[float, float] = (1.0, 1.0)) -> Formulation:
+    """The :class:`Formulation` of one segment: its push stroke and its tubes' strain limits
+    (and, physical, the strain concentration ``strain_factor`` of its tubes)."""
     if kind not in FORMULATIONS:
         raise ValueError(f"formulation {kind!r}: must be one of {', '.join(FORMULATIONS)}")
     if kind == "paper":
@@ -155,7 +161,7 @@ def formulation_for(segment: Segment, kind: str, min_feature: float, kerf: float
     return Formulation("physical", min_feature=min_feature, kerf=kerf,
                        stroke_push=max(segment.stroke[1], 0.0),
                        strain_limit=(segment.outer.material.strain_limit, segment.inner.material.strain_limit),
-                       theta_max=theta_max)
+                       strain_factor=tuple(float(k) for k in strain_factor), theta_max=theta_max)
 
 
 @dataclass(frozen=True, slots=True)
@@ -249,9 +255,11 @@ class TubeModel:
         return spine_fibre_distance(self.R_o, self.R_i, beta)
 
     def strain_per_radian(self, beta):
-        """Spine strain per radian of bend, ``c(β) / L`` on a grid of ``β`` (the one strain model,
-        :func:`~catr_fab.physics.kinetostatics.bending_strain`, at ``θ = 1``)."""
-        return bending_strain(self.R_o, self.R_i, beta, 1.0, self.L)
+        """Spine strain per radian of bend, ``k c(β) / L`` on a grid of ``β`` (the one strain model,
+        :func:`~catr_fab.physics.kinetostatics.bending_strain`, at ``θ = 1``, times the tube's
+        ``Formulation.strain_factor`` ``k``)."""
+        k = self.form.strain_factor[0 if self.role == "outer" else 1]
+        return k * bending_strain(self.R_o, self.R_i, beta, 1.0, self.L)
 
     def half_period(self, b, n):
         """Half a dovetail period ``h`` when ``n`` periods fill the cut arc (first coupling)."""
@@ -525,8 +533,9 @@ def evaluate_point(segment: Segment, form: Formulation, po: Slits, pi: Slits,
     d_i = float(neutral_offset(i.R_o, i.R_i, pi.beta))
     K = float(slit.opening_travel(po.N, po.d_s, po.theta_s))
     I = float(lateral_moment(o.R_o, o.R_i, po.beta) + lateral_moment(i.R_o, i.R_i, pi.beta))
-    strain = (spine_strain(o, ma.theta_up, L), spine_strain(i, ma.theta_up, L))
-    strain_pull = (spine_strain(o, ma.locks.pull.theta, L), spine_strain(i, ma.locks.pull.theta, L))
+    k_o, k_i = form.strain_factor if form.physical else (1.0, 1.0)
+    strain = (k_o * spine_strain(o, ma.theta_up, L), k_i * spine_strain(i, ma.theta_up, L))
+    strain_pull = (k_o * spine_strain(o, ma.locks.pull.theta, L), k_i * spine_strain(i, ma.locks.pull.theta, L))
     pt = PairPoint(outer=po, inner=pi, f1=L / ma.theta_up, f2=1.0 / I, K=K, theta_up=ma.theta_up,
                    theta_down=ma.theta_down, d_o=d_o, d_i=d_i, strain=strain, locks=ma.locks,
                    strain_pull=strain_pull)

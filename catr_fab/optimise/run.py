@@ -18,6 +18,7 @@ from catr_fab.optimise.model import (SLIT_FIELDS, TWO_PI, Formulation, PairModel
                                      evaluate_point, formulation_for, slit_values, with_slits)
 from catr_fab.design import slit_geometry
 from catr_fab.physics import slit
+from catr_fab.physics.sections import spine_fibre_distance
 from catr_fab.optimise.solve import Front, Search, nondominated, pick_knee, relaxation_bound, trace_front, diagnose
 
 __all__ = ["DEFAULT_KERF", "Pick", "parse_pick", "SegmentResult", "OptimiseResult", "optimise_robot",
@@ -32,6 +33,14 @@ STRAIN_MODEL = (
     "(catr_fab.physics.kinetostatics.spine_strain): uniform curvature over the patterned length L "
     "(the paper's Assumption 1) and an inextensible neutral layer at the spine centroid d (Eq. 2), "
     "c = distance to the farthest spine fibre; a lower bound if the bending concentrates at the slits")
+
+
+FE_STRAIN_MODEL = (
+    "FE strain loop (docs/model.md §5.6): each segment's front was solved with the strain at its locks "
+    "taken as k times that bound, k per tube from the FE peak strain per curvature of the chosen design "
+    "(docs/stiffness.md); the chosen design was solved by FE, k raised to the FE's, and again until the FE "
+    "peak at both locks was within the material's limit (segments[].fe_loop: iterations, final k, the FE "
+    "strain at the locks); strain_outer/strain_inner are then k times the bound")
 
 
 @dataclasses.dataclass(frozen=True, slots=True)
@@ -79,6 +88,7 @@ class SegmentResult:
     relaxation: dict
     table_iii: list[dict]
     notes: list[str]
+    fe_loop: list[dict] = dataclasses.field(default_factory=list)
 
 
 @dataclasses.dataclass
@@ -181,10 +191,98 @@ def _point_summary(seg: Segment, pt: PairPoint) -> dict:
     }
 
 
+#: Most FE solves of one segment's chosen design in the strain loop (docs/model.md §5.6).
+FE_LOOP_MAX = 6
+
+
+def _front_and_pick(k: int, seg: Segment, form: Formulation, formulation: str, pick: Pick, min_points: int,
+                    max_points: int, progress):
+    """The front of one segment under ``form`` and the point ``pick`` chooses on it.
+
+    Returns ``(pm, search, front, points, chosen, index)``.  Raises :class:`InputError` naming
+    why there is no design (:func:`~catr_fab.optimise.solve.diagnose`).
+    """
+    pm = PairModel(seg, form)
+    search = Search(pm)
+    front = trace_front(pm, min_points=min_points, max_points=max_points, progress=progress, search=search)
+    if front is None:
+        diag = diagnose(pm)
+        mats = f"{seg.outer.material.name}/{seg.inner.material.name}"
+        fixes = []
+        if diag.get("least_strain_ratio", 0.0) > 1.0:
+            others = [m for m in ("SS304-spring", "NiTi") if m not in (seg.outer.material.name, seg.inner.material.name)]
+            fixes.append("a material with a larger strain_limit ("
+                         + (f"--material {' or '.join(others)}, or " if others else "")
+                         + "[materials.NAME] in the design file)")
+        if diag.get("K_min", 0.0) > form.stroke_push:
+            fixes.append(f"a push stroke ≥ +{diag['K_min']:.3f} mm (segments[{k}].stroke)")
+        if diag.get("theta_push_min", 0.0) > form.theta_max:
+            fixes.append("a larger --theta-max")
+        raise InputError(
+            f"segments[{k}] ({seg.name}): the {formulation} formulation has no feasible design with "
+            f"{mats}: {diag['message']}; choose " + (" or ".join(fixes) or "other tube sizes"))
+    points = list(front.points)
+    if pick.rule == "knee":
+        idx = pick_knee(points)
+        return pm, search, front, points, points[idx], idx
+    if pick.rule == "angle":
+        sol = search.solve("f2", f1_max=seg.length / math.radians(pick.value))
+    else:
+        sol = search.solve("f1", f2_max=pick.value * front.f2m * (1 + 1e-12))
+    chosen = pm.point(sol.beta_o, sol.beta_i) if sol is not None else None
+    if chosen is None:
+        raise InputError(f"--pick {pick.rule}:{pick.value:g}: no feasible design of segment "
+                         f"{seg.name} meets it (front push lock θ_up "
+                         f"{math.degrees(points[-1].theta_up):.1f}–{math.degrees(points[0].theta_up):.1f}°)")
+    allp = points + [chosen]
+    keep = nondominated(allp)
+    points = [allp[j] for j in keep]
+    front.eps = [front.eps[j] if j < len(front.eps) else None for j in keep]
+    idx = next((j for j, p in enumerate(points) if p is chosen), None)
+    if idx is None:  # dominated by a point already on the front (equal objectives)
+        idx = min(range(len(points)), key=lambda j: abs(points[j].f1 - chosen.f1) + abs(points[j].f2 - chosen.f2))
+        chosen = points[idx]
+    return pm, search, front, points, chosen, idx
+
+
+def _fe_step(seg: Segment, chosen: PairPoint, fe: dict, factor: tuple[float, float]) -> dict:
+    """One step of the FE strain loop: the chosen design's FE peak strain at both locks and its
+    strain concentration ``k`` per tube (docs/model.md §5.6).
+
+    ``fe``: ``{"outer": record, "inner": record}``, each tube's FE record of the chosen design
+    (:func:`~catr_fab.physics.fe.tube_stiffness`: ``strain_per_curvature`` ``s`` in mm and ``peak``).
+    ``k = s / c(β)``, ``c`` the uniform bound's fibre distance, so the FE peak at a lock is
+    ``s θ / L = k`` times the bound.  ``elastic_stroke``: the design's, from the same records
+    (:func:`~catr_fab.physics.fe.summary.elastic_stroke`).
+    """
+    from catr_fab.physics.fe.summary import elastic_stroke
+
+    new = _segment_with(seg, chosen)
+    L = float(seg.length)
+    lk = chosen.locks
+    out = {"k_used": list(factor), "k": [], "fe_strain": {"push": [], "pull": []}, "limit": [],
+           "theta_push_deg": math.degrees(lk.push.theta), "theta_pull_deg": math.degrees(lk.pull.theta),
+           "strain_per_curvature": []}
+    for which in ("outer", "inner"):
+        t = new.tube(which)
+        s = float(fe[which]["strain_per_curvature"])
+        out["strain_per_curvature"].append(s)
+        out["k"].append(s / float(spine_fibre_distance(t.R_o, t.R_i, t.slits.beta)))
+        out["fe_strain"]["push"].append(s * lk.push.theta / L)
+        out["fe_strain"]["pull"].append(s * lk.pull.theta / L)
+        out["limit"].append(t.material.strain_limit)
+    out["within"] = all(e <= lim * (1.0 + 1e-6) for d in ("push", "pull")
+                        for e, lim in zip(out["fe_strain"][d], out["limit"]))
+    es = elastic_stroke(new, fe["outer"], fe["inner"], lk)
+    out["elastic_stroke"] = {d: {k: es[d][k] for k in ("Dp", "theta", "tube", "feature", "lock_first")}
+                             for d in ("push", "pull")}
+    return out
+
+
 def optimise_robot(robot: Robot, formulation: str = "physical", pick: Pick | None = None,
                    material: str | None = None, kerf: float = DEFAULT_KERF, min_points: int = 25,
                    max_points: int = 120, theta_max: float | None = None, progress=None,
-                   relaxation: bool = True, reference=None, check=None) -> OptimiseResult:
+                   relaxation: bool = True, reference=None, check=None, strain_fe=None) -> OptimiseResult:
     """Trace the front of every segment and build the chosen design (paper Sec. III; docs/model.md §5).
 
     Parameters
@@ -204,6 +302,12 @@ def optimise_robot(robot: Robot, formulation: str = "physical", pick: Pick | Non
     check : ``callable(robot) -> {"checks": [...]}`` run on the designed robot for the summary's
         ``checks`` (``analyse``; :func:`catr_fab.validation.optimise.optimise_checked` passes both);
         ``None``: ``checks`` is ``None``.
+    strain_fe : ``callable(segment) -> {"outer": record, "inner": record}``, the FE records of a
+        segment's two tubes (:func:`catr_fab.pipeline.fe_runs.segment_strain` solves and caches
+        them), or ``None``.  Physical formulation: with it, each segment's front is
+        solved with the strain concentration ``k`` of the tubes, the chosen design is solved by FE,
+        ``k`` is raised to the FE's, and again, until the chosen design's FE peak strain at both
+        locks is within the limit (docs/model.md §5.6); without it, ``k = 1`` (the uniform bound).
 
     Raises
     ------
@@ -224,47 +328,24 @@ def optimise_robot(robot: Robot, formulation: str = "physical", pick: Pick | Non
     results = []
     new_segments = []
     for k, seg in enumerate(robot.segments):
-        form = formulation_for(seg, formulation, robot.rules.min_feature, kerf, th_cap)
-        pm = PairModel(seg, form)
-        search = Search(pm)
         cb = (lambda done, total, k=k: progress(k, done, total)) if progress else None
-        front = trace_front(pm, min_points=min_points, max_points=max_points, progress=cb, search=search)
-        if front is None:
-            diag = diagnose(pm)
-            mats = f"{seg.outer.material.name}/{seg.inner.material.name}"
-            fixes = []
-            if diag.get("least_strain_ratio", 0.0) > 1.0:
-                fixes.append("a material with a larger strain_limit (--material SS304-spring or NiTi, or "
-                             "[materials.NAME] in the design file)")
-            if diag.get("K_min", 0.0) > form.stroke_push:
-                fixes.append(f"a push stroke ≥ +{diag['K_min']:.3f} mm (segments[{k}].stroke)")
-            if diag.get("theta_push_min", 0.0) > form.theta_max:
-                fixes.append("a larger --theta-max")
-            raise InputError(
-                f"segments[{k}] ({seg.name}): the {formulation} formulation has no feasible design with "
-                f"{mats}: {diag['message']}; choose " + (" or ".join(fixes) or "other tube sizes"))
-        points = list(front.points)
-        if pick.rule == "knee":
-            idx = pick_knee(points)
-            chosen = points[idx]
-        else:
-            if pick.rule == "angle":
-                sol = search.solve("f2", f1_max=seg.length / math.radians(pick.value))
-            else:
-                sol = search.solve("f1", f2_max=pick.value * front.f2m * (1 + 1e-12))
-            chosen = pm.point(sol.beta_o, sol.beta_i) if sol is not None else None
-            if chosen is None:
-                raise InputError(f"--pick {pick.rule}:{pick.value:g}: no feasible design of segment "
-                                 f"{seg.name} meets it (front push lock θ_up "
-                                 f"{math.degrees(points[-1].theta_up):.1f}–{math.degrees(points[0].theta_up):.1f}°)")
-            allp = points + [chosen]
-            keep = nondominated(allp)
-            points = [allp[j] for j in keep]
-            front.eps = [front.eps[j] if j < len(front.eps) else None for j in keep]
-            idx = next((j for j, p in enumerate(points) if p is chosen), None)
-            if idx is None:  # dominated by a point already on the front (equal objectives)
-                idx = min(range(len(points)), key=lambda j: abs(points[j].f1 - chosen.f1) + abs(points[j].f2 - chosen.f2))
-                chosen = points[idx]
+        factor, loop = (1.0, 1.0), []
+        while True:
+            form = formulation_for(seg, formulation, robot.rules.min_feature, kerf, th_cap, factor)
+            pm, search, front, points, chosen, idx = _front_and_pick(k, seg, form, formulation, pick, min_points,
+                                                                    max_points, cb)
+            if strain_fe is None or not form.physical:
+                break
+            step = _fe_step(seg, chosen, strain_fe(_segment_with(seg, chosen)), factor)
+            loop.append(step)
+            if step["within"]:
+                break
+            if len(loop) >= FE_LOOP_MAX:
+                raise InputError(
+                    f"segments[{k}] ({seg.name}): the FE strain loop did not settle in {FE_LOOP_MAX} FE solves "
+                    f"(last k = {step['k'][0]:.3g} / {step['k'][1]:.3g}, FE peak at the push lock "
+                    f"{step['fe_strain']['push'][0]:.3%} / {step['fe_strain']['push'][1]:.3%})")
+            factor = (max(factor[0], step["k"][0]), max(factor[1], step["k"][1]))
         front.points = points
         rel = (relaxation_bound(pm, chosen.outer.beta, chosen.inner.beta) if relaxation else
                {"skipped": "relaxation bound not computed (optimise_robot(relaxation=False), as in the build)"})
@@ -279,7 +360,7 @@ def optimise_robot(robot: Robot, formulation: str = "physical", pick: Pick | Non
         notes = list(front.notes)
         if formulation == "paper":
             notes += _paper_note(seg, pm, front)
-        results.append(SegmentResult(seg.name, form, front, chosen, idx, rel, t3, notes))
+        results.append(SegmentResult(seg.name, form, front, chosen, idx, rel, t3, notes, loop))
         new_segments.append(_segment_with(seg, chosen))
     suffix = "paper-optimum" if formulation == "paper" else "optimised"
     name = robot.name if robot.name.endswith(suffix) else f"{robot.name}-{suffix}"
@@ -307,6 +388,11 @@ def _summary(robot: Robot, new: Robot, formulation: str, pick: Pick, kerf: float
             "S_1m": _point_summary(seg, f.s1m), "S_2m": _point_summary(seg, f.s2m),
             "chosen": {"index": r.chosen_index, "pick": pick.describe(), **_point_summary(seg, r.chosen)},
             "relaxation": r.relaxation,
+            "strain_model": ("fe" if r.fe_loop else "uniform"),
+            "fe_loop": ({"iterations": len(r.fe_loop), "k": r.fe_loop[-1]["k"], "k_used": list(r.form.strain_factor),
+                         "fe_strain_at_locks": r.fe_loop[-1]["fe_strain"],
+                         "elastic_stroke": r.fe_loop[-1]["elastic_stroke"], "steps": r.fe_loop}
+                        if r.fe_loop else None),
             "table_iii": r.table_iii,
             "notes": r.notes,
         })
@@ -324,6 +410,12 @@ def _summary(robot: Robot, new: Robot, formulation: str, pick: Pick, kerf: float
     ]
     if formulation == "physical":
         notes.append(STRAIN_MODEL)
+        if any(r.fe_loop for r in results):
+            notes.append(FE_STRAIN_MODEL)
+        else:
+            notes.append("the strain constraint used the uniform-curvature bound (k = 1), not the FE peak strain "
+                         "at the spine roots (2.7-4.7x that bound on the paper design): catr-fab optimise "
+                         "--strain fe designs against the FE (docs/model.md §5.6)")
     return {
         "design": robot.name,
         "output_design": new.name,

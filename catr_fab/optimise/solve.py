@@ -346,8 +346,12 @@ def diagnose(pm: PairModel, grid: int = 121) -> dict:
         reasons.append(f"Table I puts the push lock at D_p ≥ +{Kmin:.3f} mm on every design, beyond the "
                        f"+{f.stroke_push:g} mm push stroke")
     if ratio[i, j] > 1.0:
+        k = f.strain_factor
+        model = ("spine strain" if k == (1.0, 1.0) else
+                 f"FE peak strain (the uniform-curvature bound times the FE concentration k = {k[0]:.3g} outer, "
+                 f"{k[1]:.3g} inner, of the design the FE solved last)")
         reasons.append(
-            f"the least spine strain any design reaches at its push lock is {eps_o[i, j]:.3%} (outer) / "
+            f"the least {model} any design reaches at its push lock is {eps_o[i, j]:.3%} (outer) / "
             f"{eps_i[i, j]:.3%} (inner) against limits {f.strain_limit[0]:.2%} / {f.strain_limit[1]:.2%}: "
             f"Table I (d_s ≥ {pm.inner.ds_min:g} mm, d_g ≤ {pm.inner.dg_max:g} mm, l_s ≤ {pm.inner.ls_max:g} mm, "
             f"θ_s ≥ {math.degrees(pm.inner.th_min):.0f}°) and the neck rules keep the closure value "

@@ -12,7 +12,7 @@ from pathlib import Path
 from catr_fab.design.model import Robot, Tube
 from catr_fab.io.stiffness_cache import default_cache_dir, read_record, tube_key, write_record
 
-__all__ = ["tube_record", "stiffness_records", "all_cached", "stiffness_result", "stiffness_report", "elastic_strokes"]
+__all__ = ["tube_record", "stiffness_records", "all_cached", "segment_strain", "stiffness_result", "stiffness_report", "elastic_strokes"]
 
 log = logging.getLogger("catr_fab")
 
@@ -252,6 +252,17 @@ def stiffness_report(robot: Robot, level: str = "default", cache_dir=None, progr
     svg = strain_map_svg(recs[pic["tube"]]["_map"], tube, pic["kappa"], pic["limit"], pic["title"])
     data["strain_map"] = {"tube": pic["tube"], "kappa": pic["kappa"], "svg": svg}
     return data
+
+
+def segment_strain(segment, level: str = "default", cache_dir=None, progress=None, workers=None) -> dict:
+    """``{"outer": record, "inner": record}``: the FE records of the segment's two tubes, solved side
+    by side and cached (what the optimiser's FE strain loop asks for,
+    :func:`catr_fab.optimise.run.optimise_robot`)."""
+    from catr_fab.physics.fe.summary import tube_name
+
+    jobs = [(tube_name(segment, w), segment.tube(w), segment.length) for w in ("outer", "inner")]
+    recs = _records(jobs, level, "cut", 1, cache_dir, progress, True, workers)
+    return {w: recs[tube_name(segment, w)] for w in ("outer", "inner")}
 
 
 def elastic_strokes(robot: Robot, solve: bool = False, level: str = "default", cache_dir=None,
