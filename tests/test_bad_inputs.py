@@ -474,7 +474,7 @@ def test_no_json_output_holds_nan_or_infinity(tmp_path, capsys, monkeypatch, whi
         design = []  # the embedded paper design
         fk = "q_p,Dp_p,thetaM_p,q_d,Dp_d,thetaM_d\n0,0,0,0,0,0\n0,4,1,5,-2,2\n0,-2.5,3,-10,2.5,0\n"
         ik = "x,y,z,nx,ny,nz\n0,0,70,0,0,1\n10,5,55,0.6,0,0.8\n1000,0,0,1,0,0\n"
-        optimise = ["--points", "8"]
+        optimise = ["--points", "8", "--strain", "uniform"]   # 304: no design survives the FE strain loop
     else:
         path = tmp_path / "degenerate.toml"
         path.write_text(DEGENERATE, "utf-8")

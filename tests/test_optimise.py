@@ -607,9 +607,7 @@ def test_the_fe_loop_raises_k_until_the_chosen_design_is_within_the_limit(paper_
     limit = MATERIALS["NiTi"].strain_limit
     for d in ("push", "pull"):
         assert all(e <= limit * (1 + 1e-6) for e in loop["fe_strain_at_locks"][d])
-    # the elastic stroke of the chosen design: where k × the bound reaches the limit, within the locks
-    es = loop["elastic_stroke"]["push"]
-    assert es["lock_first"] and 0 < es["Dp"] and es["feature"] == "spine root"
+    assert loop["elastic_stroke"] is None    # the stand-in gives none; segment_strain does
     chosen = res.segments[0].chosen
     # the chosen design's strain is k times the uniform bound, and its constraint rows check that
     row = next(c for c in chosen.constraints if c["name"] == "strain.outer")
@@ -649,6 +647,8 @@ def test_optimise_designs_against_the_fe_strain_for_each_material(tmp_path, caps
 
     summary = json.loads(capsys.readouterr().out)
     assert all(s["strain_model"] == "fe" and 1 <= s["fe_loop"]["iterations"] <= 6 for s in summary["segments"])
+    # the locks protect the tubes: the elastic stroke lies beyond both
+    assert all(s["fe_loop"]["elastic_stroke"][d]["lock_first"] for s in summary["segments"] for d in ("push", "pull"))
     designed = load_design(tmp_path / "niti" / "design.toml")
     fresh = stiffness_result(designed, cache_dir=False)       # not the optimiser's records: solved again
     for seg in fresh["segments"]:

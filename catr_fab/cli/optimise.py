@@ -48,7 +48,7 @@ def cmd_optimise(args) -> int:
             f"{c['theta_pull_deg']:.1f}° (D_p {c['Dp_pull']:+.3f} mm), f1 {c['f1']:.4g} mm, "
             f"f2 {c['f2']:.4g} mm⁻⁴, strain {c['strain_outer']:.3%}/{c['strain_inner']:.3%}\n")
         fl = s.get("fe_loop")
-        if fl:
+        if fl and fl["elastic_stroke"]:
             fs = fl["fe_strain_at_locks"]
             sys.stdout.write(
                 f"  FE strain loop: {fl['iterations']} FE solve(s), final k {fl['k'][0]:.3g} (outer) / "

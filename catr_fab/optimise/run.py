@@ -252,11 +252,9 @@ def _fe_step(seg: Segment, chosen: PairPoint, fe: dict, factor: tuple[float, flo
     ``fe``: ``{"outer": record, "inner": record}``, each tube's FE record of the chosen design
     (:func:`~catr_fab.physics.fe.tube_stiffness`: ``strain_per_curvature`` ``s`` in mm and ``peak``).
     ``k = s / c(β)``, ``c`` the uniform bound's fibre distance, so the FE peak at a lock is
-    ``s θ / L = k`` times the bound.  ``elastic_stroke``: the design's, from the same records
-    (:func:`~catr_fab.physics.fe.summary.elastic_stroke`).
+    ``s θ / L = k`` times the bound.  ``fe["elastic_stroke"]`` (optional): the design's elastic
+    stroke (:func:`~catr_fab.physics.fe.summary.elastic_stroke`), passed through.
     """
-    from catr_fab.physics.fe.summary import elastic_stroke
-
     new = _segment_with(seg, chosen)
     L = float(seg.length)
     lk = chosen.locks
@@ -273,9 +271,9 @@ def _fe_step(seg: Segment, chosen: PairPoint, fe: dict, factor: tuple[float, flo
         out["limit"].append(t.material.strain_limit)
     out["within"] = all(e <= lim * (1.0 + 1e-6) for d in ("push", "pull")
                         for e, lim in zip(out["fe_strain"][d], out["limit"]))
-    es = elastic_stroke(new, fe["outer"], fe["inner"], lk)
-    out["elastic_stroke"] = {d: {k: es[d][k] for k in ("Dp", "theta", "tube", "feature", "lock_first")}
-                             for d in ("push", "pull")}
+    es = fe.get("elastic_stroke")
+    out["elastic_stroke"] = None if es is None else {d: {k: es[d][k] for k in ("Dp", "theta", "tube", "feature",
+                                                                             "lock_first")} for d in ("push", "pull")}
     return out
 
 
@@ -302,9 +300,9 @@ def optimise_robot(robot: Robot, formulation: str = "physical", pick: Pick | Non
     check : ``callable(robot) -> {"checks": [...]}`` run on the designed robot for the summary's
         ``checks`` (``analyse``; :func:`catr_fab.validation.optimise.optimise_checked` passes both);
         ``None``: ``checks`` is ``None``.
-    strain_fe : ``callable(segment) -> {"outer": record, "inner": record}``, the FE records of a
-        segment's two tubes (:func:`catr_fab.pipeline.fe_runs.segment_strain` solves and caches
-        them), or ``None``.  Physical formulation: with it, each segment's front is
+    strain_fe : ``callable(segment) -> {"outer": record, "inner": record, "elastic_stroke": ...}``,
+        the FE records of a segment's two tubes and its elastic stroke
+        (:func:`catr_fab.pipeline.fe_runs.segment_strain` solves and caches them), or ``None``.  Physical formulation: with it, each segment's front is
         solved with the strain concentration ``k`` of the tubes, the chosen design is solved by FE,
         ``k`` is raised to the FE's, and again, until the chosen design's FE peak strain at both
         locks is within the limit (docs/model.md §5.6); without it, ``k = 1`` (the uniform bound).

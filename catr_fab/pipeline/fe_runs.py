@@ -255,14 +255,17 @@ def stiffness_report(robot: Robot, level: str = "default", cache_dir=None, progr
 
 
 def segment_strain(segment, level: str = "default", cache_dir=None, progress=None, workers=None) -> dict:
-    """``{"outer": record, "inner": record}``: the FE records of the segment's two tubes, solved side
-    by side and cached (what the optimiser's FE strain loop asks for,
-    :func:`catr_fab.optimise.run.optimise_robot`)."""
-    from catr_fab.physics.fe.summary import tube_name
+    """``{"outer": record, "inner": record, "elastic_stroke": ...}``: the FE records of the segment's
+    two tubes, solved side by side and cached, and its elastic stroke
+    (:func:`~catr_fab.physics.fe.summary.elastic_stroke`): what the optimiser's FE strain loop asks
+    for (:func:`catr_fab.optimise.run.optimise_robot`)."""
+    from catr_fab.physics.fe.summary import elastic_stroke, tube_name
 
     jobs = [(tube_name(segment, w), segment.tube(w), segment.length) for w in ("outer", "inner")]
     recs = _records(jobs, level, "cut", 1, cache_dir, progress, True, workers)
-    return {w: recs[tube_name(segment, w)] for w in ("outer", "inner")}
+    out = {w: recs[tube_name(segment, w)] for w in ("outer", "inner")}
+    out["elastic_stroke"] = elastic_stroke(segment, out["outer"], out["inner"])
+    return out
 
 
 def elastic_strokes(robot: Robot, solve: bool = False, level: str = "default", cache_dir=None,
