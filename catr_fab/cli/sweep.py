@@ -24,13 +24,20 @@ def cmd_sweep(args) -> int:
             from catr_fab.errors import InputError
 
             raise InputError("--grid: applies to `sweep design`; a tolerance sweep reads --tolerances TOL.toml")
-        plan = make_plan("tolerance", robot, args.samples, args.seed, args.chunk,
-                         tolerance=load_tolerances(args.tolerances))
+        tolerance = load_tolerances(args.tolerances)
+        make_plan("tolerance", robot, args.samples, args.seed, args.chunk, tolerance=tolerance)  # refuse bad input first
+        fe = _fe_factors(args, robot, tolerance) if args.fe else None
+        plan = make_plan("tolerance", robot, args.samples, args.seed, args.chunk, tolerance=tolerance, fe=fe)
     else:
         if args.tolerances is not None:
             from catr_fab.errors import InputError
 
             raise InputError("--tolerances: applies to `sweep tolerance`; a design sweep reads --grid GRID.toml")
+        if args.fe:
+            from catr_fab.errors import InputError
+
+            raise InputError("--fe: applies to `sweep tolerance` (the FE strain is carried to first order in the "
+                             "tolerances, not across a design space)")
         space = load_grid(args.grid) if args.grid is not None else None
         plan = make_plan("design", robot, args.samples, args.seed, args.chunk, space=space)
     with progress_bar(quiet_run(args)) as bar:
@@ -47,10 +54,35 @@ def cmd_sweep(args) -> int:
     fails = sorted(((v, k) for k, v in summary["checks"]["errors"].items() if v > 0), reverse=True)
     for share, rule in fails[:5]:
         sys.stdout.write(f"  fails {rule}: {share:.1%}\n")
+    if plan.fe is not None:
+        worst = max(summary["fe"]["max_relative_error_estimate"].items(), key=lambda kv: kv[1])
+        fe_fails = [(v, k) for k, v in summary["checks"]["warnings"].items() if k.startswith("fe-strain:")]
+        share, rule = max(fe_fails)
+        sys.stdout.write(f"  FE peak strain ({plan.fe.level} level, first order in the tolerances): above the limit at "
+                         f"a reachable lock in {share:.1%} ({rule}); error estimate at most {worst[1]:.2%} of k "
+                         f"({worst[0]})\n")
     top = ", ".join(f"{r['parameter']} ({r['score']:.2f} on {r['output']})" for r in summary["ranking"][:3])
     sys.stdout.write(f"  most sensitive (|SRC| on the lock angles): {top}\n")
     sys.stdout.write(f"wrote {', '.join(f.name for f in files)} into {out}\n")
     return 0
+
+
+def _fe_factors(args, robot, tolerance):
+    """The FE strain concentrations of the tubes and their first-order change (solved or cached)."""
+    from catr_fab.pipeline.fe_runs import tolerance_factors
+    from catr_fab.sweep.evaluate import base_of
+    from catr_fab.sweep.fe_factor import perturbations
+
+    total = len(perturbations(tolerance, base_of(robot)))
+    with progress_bar(quiet_run(args), unit="tubes") as bar:
+        finished = set()
+
+        def progress(name, done, total_meshes):
+            if done == total_meshes:
+                finished.add(name)
+            bar.update("fe", len(finished), total, f"FE of each tube at ±1 tolerance ({name})")
+
+        return tolerance_factors(robot, tolerance, args.fe_level, progress=progress if bar is not None else None)
 
 
 def register(sub) -> None:
@@ -70,6 +102,12 @@ def register(sub) -> None:
                          "'processes' run on this machine's cores")
     sp.add_argument("--chunk", type=int, default=500, metavar="N",
                     help="samples per Dask task (default 500; part of what the seed reproduces)")
+    sp.add_argument("--fe", action="store_true",
+                    help="tolerance sweep: add the FE peak strain of each sample, the tubes' FE strain concentration "
+                         "to first order in the tolerances (solves each tube at ±1 half-width per varied parameter; "
+                         "cached)")
+    sp.add_argument("--fe-level", choices=("coarse", "default", "fine"), default="default",
+                    help="FE level for --fe (default: default)")
     sp.add_argument("--no-svg", action="store_true", help="do not draw sweep.svg")
     sp.add_argument("--json", action="store_true", help="print sweep.json on stdout")
     sp.add_argument("-q", "--quiet", action="store_true", help="no progress bar")

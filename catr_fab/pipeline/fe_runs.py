@@ -12,7 +12,8 @@ from pathlib import Path
 from catr_fab.design.model import Robot, Tube
 from catr_fab.io.stiffness_cache import default_cache_dir, read_record, tube_key, write_record
 
-__all__ = ["tube_record", "stiffness_records", "all_cached", "segment_strain", "stiffness_result", "stiffness_report", "elastic_strokes"]
+__all__ = ["tube_record", "tube_records", "stiffness_records", "all_cached", "segment_strain", "stiffness_result", "stiffness_report", "elastic_strokes",
+           "tolerance_factors"]
 
 log = logging.getLogger("catr_fab")
 
@@ -176,6 +177,12 @@ def tube_record(tube: Tube, length: float, level: str = "default", *, name: str 
     return _records([(name, tube, length)], level, kind, meshes, cache_dir, progress, solve, 1)[name]
 
 
+def tube_records(jobs: list, level: str = "default", cache_dir=None, progress=None, workers=None) -> dict[str, dict]:
+    """Per job ``(name, tube, length)`` its FE record (cut, the level's finest mesh), from the cache
+    or solved side by side and cached: :func:`tube_record` for many tubes at once."""
+    return _records(jobs, level, "cut", 1, cache_dir, progress, True, workers)
+
+
 def _selected(robot: Robot, tubes):
     from catr_fab.errors import InputError
     from catr_fab.physics.fe.summary import tube_name
@@ -281,3 +288,23 @@ def elastic_strokes(robot: Robot, solve: bool = False, level: str = "default", c
         pair = [recs[tube_name(seg, w)] for w in ("outer", "inner")]
         out[seg.name] = None if None in pair else elastic_stroke(seg, *pair)
     return out
+
+
+def tolerance_factors(robot: Robot, spec, level: str = "default", cache_dir=None, progress=None, workers=None):
+    """The FE strain concentration of every tube of ``robot``, first order in the tolerances ``spec``
+    (:class:`~catr_fab.sweep.fe_factor.FeFactors`, docs/sweep.md §7): each tube solved at its
+    nominal cut and at ``±h`` in each varied parameter, side by side and cached."""
+    from catr_fab.physics.fe.summary import strain_concentration
+    from catr_fab.sweep.evaluate import base_of
+    from catr_fab.sweep.fe_factor import from_concentrations, perturbations, perturbed_tube
+
+    base = base_of(robot)
+    cuts = perturbations(spec, base)
+    seg_of = {s.name: s for s in robot.segments}
+    jobs = []
+    for key, param, delta in cuts:
+        name = key.replace(".", "-") + ("" if param is None else f"@{param}{delta:+g}")
+        jobs.append((name, perturbed_tube(robot, spec, key, param, delta), seg_of[key.split(".")[0]].length))
+    recs = tube_records(jobs, level, cache_dir, progress, workers)
+    k = {cut: strain_concentration(recs[job[0]]) for cut, job in zip(cuts, jobs)}
+    return from_concentrations(spec, base, level, k)

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from catr_fab import tolerances
-from catr_fab.design.model import TABLE1_BOUNDS, Robot
+from catr_fab.design.model import TABLE1_BOUNDS, Robot, Tube
 from catr_fab.design import slit_geometry
 from catr_fab.design.nesting import gap_too_small, radial_gap
 from catr_fab.physics import slit
@@ -47,6 +47,7 @@ __all__ = [
     "nominal_params",
     "Evaluation",
     "evaluate",
+    "sample_tube",
     "sample_robot",
 ]
 
@@ -152,13 +153,18 @@ def _table1(values: dict[str, np.ndarray], waivers: tuple[str, ...]):
     return (zero if err is None else err), (zero if warn is None else warn)
 
 
-def evaluate(base: Base, params: dict[str, np.ndarray], waive_table1: bool = False) -> Evaluation:
+def evaluate(base: Base, params: dict[str, np.ndarray], waive_table1: bool = False,
+             strain_factor: dict[str, tuple] | None = None) -> Evaluation:
     """Outputs and pass/fail of ``m`` sample designs (docs/sweep.md; docs/model.md §2–§4).
 
     ``params`` maps ``"SEGMENT.TUBE.FIELD"`` to arrays (every field of every tube, see
     :func:`nominal_params`).  ``waive_table1`` reports every Table I bound as a warning, as a
     tube listing all of them in ``table1_waivers`` would (a tolerance sweep judges the part that
-    was cut, not the optimiser's design space).
+    was cut, not the optimiser's design space).  ``strain_factor``: per tube key ``(k, error)``
+    arrays, the FE strain concentration of each sample and its error estimate
+    (:func:`catr_fab.sweep.fe_factor.sample_factors`); with it each tube gains the columns
+    ``fe_factor``, ``fe_factor_error``, ``fe_strain_push``, ``fe_strain_pull`` and the warning
+    ``fe-strain`` (the FE peak at the reachable lock above the limit).
     """
     m = len(next(iter(params.values())))
     cols: dict[str, np.ndarray] = {}
@@ -205,7 +211,15 @@ def evaluate(base: Base, params: dict[str, np.ndarray], waive_table1: bool = Fal
             # the strain model's one home, on arrays (docs/model.md §3.5)
             cols[f"{k}.strain_push"] = bending_strain(R_o, R_i, tp["beta"], theta_push, seg.length)
             cols[f"{k}.strain_pull"] = bending_strain(R_o, R_i, tp["beta"], theta_pull, seg.length)
-            warns[f"spine-strain:{k}"] = bending_strain(R_o, R_i, tp["beta"], theta_check, seg.length) > tb.strain_limit
+            strain_check = bending_strain(R_o, R_i, tp["beta"], theta_check, seg.length)
+            warns[f"spine-strain:{k}"] = strain_check > tb.strain_limit
+            if strain_factor is not None:   # the FE peak: k times the bound (docs/sweep.md §7)
+                fac, err = strain_factor[k]
+                cols[f"{k}.fe_factor"] = fac
+                cols[f"{k}.fe_factor_error"] = err
+                cols[f"{k}.fe_strain_push"] = fac * cols[f"{k}.strain_push"]
+                cols[f"{k}.fe_strain_pull"] = fac * cols[f"{k}.strain_pull"]
+                warns[f"fe-strain:{k}"] = fac * strain_check > tb.strain_limit
             neck = slit_geometry.centreline_neck(tp["l_s"], tp["d_h"], tp["theta_s"])
             web = slit_geometry.web(tp["d_s"], tp["d_g"], tp["d_h"])
             spine = slit_geometry.spine_arc(R_i, tp["beta"])
@@ -237,6 +251,21 @@ def evaluate(base: Base, params: dict[str, np.ndarray], waive_table1: bool = Fal
     return Evaluation(cols, errors, warns, passed)
 
 
+def sample_tube(tube: Tube, key: str, row: dict[str, float], waive_table1: bool = False) -> Tube:
+    """The tube ``key`` (``"SEGMENT.TUBE"``) of one sample (:func:`sample_robot`, without the checks
+    between tubes that a :class:`Robot` makes)."""
+    slit_values = {f: row.get(f"{key}.{f}", getattr(tube.slits, f)) for f in _SLIT_FIELDS}
+    for f in INTEGER_FIELDS:
+        slit_values[f] = round(float(slit_values[f]))
+    for f in _SLIT_FIELDS:
+        if f not in INTEGER_FIELDS:
+            slit_values[f] = float(slit_values[f])
+    waivers = tuple(TABLE1_BOUNDS) if waive_table1 else tube.slits.table1_waivers
+    slits = dataclasses.replace(tube.slits, table1_waivers=waivers, **slit_values)
+    return dataclasses.replace(tube, od=float(row.get(f"{key}.od", tube.od)),
+                               id=float(row.get(f"{key}.id", tube.id)), slits=slits)
+
+
 def sample_robot(robot: Robot, row: dict[str, float], waive_table1: bool = False) -> Robot:
     """One sample as a :class:`Robot` (the scalar path; raises DesignError like a design file would).
 
@@ -245,19 +274,7 @@ def sample_robot(robot: Robot, row: dict[str, float], waive_table1: bool = False
     """
     segments = []
     for seg in robot.segments:
-        tubes = {}
-        for which in ("outer", "inner"):
-            t = seg.tube(which)
-            key = f"{seg.name}.{which}"
-            slit_values = {f: row.get(f"{key}.{f}", getattr(t.slits, f)) for f in _SLIT_FIELDS}
-            for f in INTEGER_FIELDS:
-                slit_values[f] = round(float(slit_values[f]))
-            for f in _SLIT_FIELDS:
-                if f not in INTEGER_FIELDS:
-                    slit_values[f] = float(slit_values[f])
-            waivers = tuple(TABLE1_BOUNDS) if waive_table1 else t.slits.table1_waivers
-            slits = dataclasses.replace(t.slits, table1_waivers=waivers, **slit_values)
-            tubes[which] = dataclasses.replace(t, od=float(row.get(f"{key}.od", t.od)),
-                                               id=float(row.get(f"{key}.id", t.id)), slits=slits)
+        tubes = {which: sample_tube(seg.tube(which), f"{seg.name}.{which}", row, waive_table1)
+                 for which in ("outer", "inner")}
         segments.append(dataclasses.replace(seg, outer=tubes["outer"], inner=tubes["inner"]))
     return Robot(name=robot.name, segments=tuple(segments), rules=robot.rules, materials=robot.materials)

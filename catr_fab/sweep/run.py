@@ -39,6 +39,7 @@ from catr_fab.errors import CatrFabError, InputError
 from catr_fab.sweep import stats
 from catr_fab.sweep.design import MAX_POINTS, DesignSpace, check_space, lhs_unit, points
 from catr_fab.sweep.evaluate import Base, base_of, evaluate
+from catr_fab.sweep.fe_factor import FeFactors, sample_factors
 from catr_fab.sweep.rows import format_values
 from catr_fab.sweep.tolerance import ToleranceSpec, as_cut, check_ranges, draw
 
@@ -83,6 +84,7 @@ class Plan:
     chunk: int = DEFAULT_CHUNK
     tolerance: ToleranceSpec | None = None
     space: DesignSpace | None = None
+    fe: FeFactors | None = None
 
     @property
     def n_chunks(self) -> int:
@@ -104,8 +106,13 @@ def _whole(value, name: str, lo: int, hi: int) -> int:
 
 
 def make_plan(kind: str, robot, samples: int | None = None, seed: int = 0, chunk: int = DEFAULT_CHUNK,
-              tolerance: ToleranceSpec | None = None, space: DesignSpace | None = None) -> Plan:
-    """A checked :class:`Plan`: ranges refused here, before any sample is drawn (InputError)."""
+              tolerance: ToleranceSpec | None = None, space: DesignSpace | None = None,
+              fe: FeFactors | None = None) -> Plan:
+    """A checked :class:`Plan`: ranges refused here, before any sample is drawn (InputError).
+
+    ``fe``: a tolerance sweep's FE strain concentrations (:mod:`catr_fab.sweep.fe_factor`), solved
+    for this robot and these tolerances (:func:`catr_fab.pipeline.fe_runs.tolerance_factors`).
+    """
     base = base_of(robot)
     seed = _whole(seed, "--seed", 0, 2**63 - 1)
     chunk = _whole(chunk, "--chunk", 1, 100_000)
@@ -115,9 +122,12 @@ def make_plan(kind: str, robot, samples: int | None = None, seed: int = 0, chunk
                              "reads the documented defaults)")
         check_ranges(tolerance, base)
         samples = _whole(DEFAULT_SAMPLES if samples is None else samples, "--samples", 1, MAX_POINTS)
-        return Plan("tolerance", base, samples, seed, chunk, tolerance=tolerance)
+        return Plan("tolerance", base, samples, seed, chunk, tolerance=tolerance, fe=fe)
     if kind != "design":
         raise InputError(f"sweep kind = {kind!r}: one of tolerance, design")
+    if fe is not None:
+        raise InputError("--fe: applies to `sweep tolerance` (the FE strain is carried to first order in the "
+                         "tolerances, not across a design space)")
     if space is None:
         raise InputError("sweep design: needs --grid GRID.toml (the parameters to sweep and their ranges)")
     check_space(space, base)
@@ -176,12 +186,15 @@ def evaluate_chunk(plan: Plan, k: int, unit: np.ndarray | None = None) -> ChunkR
     """Evaluate chunk ``k`` of a plan (one Dask task; ``unit``: its Latin-hypercube rows)."""
     rows = plan.rows(k)
     m = len(rows)
+    factors = None
     if plan.kind == "tolerance":
-        params, inputs, derived = as_cut(plan.tolerance, plan.base,
-                                         draw(plan.tolerance, plan.base, plan.seed, k, m))
+        dev = draw(plan.tolerance, plan.base, plan.seed, k, m)
+        params, inputs, derived = as_cut(plan.tolerance, plan.base, dev)
+        if plan.fe is not None:
+            factors = sample_factors(plan.fe, plan.base, dev)
     else:
         params, inputs, derived = points(plan.space, plan.base, rows, unit)
-    ev = evaluate(plan.base, params, waive_table1=plan.waive_table1)
+    ev = evaluate(plan.base, params, waive_table1=plan.waive_table1, strain_factor=factors)
     X = _stack(inputs, m)
     D = _stack(derived, m)
     Y = _stack(ev.columns, m)
@@ -318,12 +331,36 @@ def headline_outputs(base: Base) -> list[str]:
     return [f"{s.name}.theta_{d}" for s in base.segments for d in ("push", "pull")]
 
 
-#: What the sweep's strain check, one of the rules behind ``yield``, compares with the material's
-#: limit (docs/sweep.md): the uniform-curvature fibre strain at each lock, not the FE peak.
+#: What the sweep's strain check (the ``spine-strain`` warning) compares with the material's limit
+#: (docs/sweep.md §3): the uniform-curvature fibre strain at each reachable lock, not the FE peak.
 YIELD_LIMIT = {"strain": "uniform-curvature bound at each lock (docs/model.md §3.5), not the FE peak strain",
                "bound_by": "lock",
                "note": "the FE peak at the spine roots is 2.7-4.7x this bound on the paper design; the elastic "
-                       "stroke (catr-fab analyse, kinematics.json) is where the FE peak reaches the limit"}
+                       "stroke (catr-fab analyse, kinematics.json) is where the FE peak reaches the limit; "
+                       "`sweep tolerance --fe` adds the FE peak"}
+
+#: The same with ``--fe``: the ``fe-strain`` warning compares the FE peak, first order in the tolerances.
+FE_YIELD_LIMIT = {"strain": "FE peak strain at each reachable lock: the nominal FE strain concentration and its "
+                            "first-order change with the tolerances (docs/sweep.md §7) times the uniform bound",
+                  "bound_by": "lock",
+                  "note": "warnings fe-strain (FE peak) and spine-strain (uniform bound) are counted beside the "
+                          "yield; neither fails a sample"}
+
+
+def _fe_summary(result: SweepResult) -> dict:
+    """sweep.json ``fe``: the factors, and the largest error estimate relative to its factor."""
+    fe = result.plan.fe
+    names = result.output_names
+    worst = {}
+    for key in result.plan.base.tube_keys:
+        k = result.Y[:, names.index(f"{key}.fe_factor")]
+        err = result.Y[:, names.index(f"{key}.fe_factor_error")]
+        worst[key] = float(np.max(err / k))
+    return {"level": fe.level,
+            "method": "k = FE peak strain per curvature / uniform fibre distance, solved at the nominal cut and at "
+                      "+-h (the tolerance half-width) in each varied parameter; k(sample) = k0 + sum(slope * "
+                      "deviate); error estimate = 1/2 sum(|curvature| * deviate^2) (docs/sweep.md §7)",
+            "tubes": fe.as_dict(), "max_relative_error_estimate": worst}
 
 
 def summarise(result: SweepResult) -> dict:
@@ -352,7 +389,7 @@ def summarise(result: SweepResult) -> dict:
         "scheduler": result.scheduler,
         "metrics": stats.describe(Y, names),
         "yield": float(result.passed.mean()),
-        "yield_limit": YIELD_LIMIT,
+        "yield_limit": FE_YIELD_LIMIT if plan.fe is not None else YIELD_LIMIT,
         "checks": {
             "errors": {n: float(result.E[:, j].mean()) for j, n in enumerate(result.error_names)},
             "warnings": {n: float(result.W[:, j].mean()) for j, n in enumerate(result.warning_names)},
@@ -369,4 +406,5 @@ def summarise(result: SweepResult) -> dict:
         "histograms": {n: stats.histogram(Y[:, names.index(n)]) for n in hist_names if n in names},
         "parameters": parameters,
         "files": {"csv": "sweep.csv", "json": "sweep.json", "svg": "sweep.svg"},
+        **({"fe": _fe_summary(result)} if plan.fe is not None else {}),
     }

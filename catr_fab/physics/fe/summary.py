@@ -18,7 +18,7 @@ from catr_fab.physics import slit
 from catr_fab.physics.kinetostatics import offsets, spine_strain
 from catr_fab.physics.statics import SegmentStatics, actuation_force
 
-__all__ = ["METHOD", "tube_json", "segment_summary", "elastic_stroke", "stiffness_json", "plain_json", "tube_name"]
+__all__ = ["METHOD", "strain_concentration", "tube_json", "segment_summary", "elastic_stroke", "stiffness_json", "plain_json", "tube_name"]
 
 #: What the ``method`` key says.
 METHOD = ("linear-elastic finite elements (scikit-fem, 10-node tetrahedra) on the exact cut geometry: the "
@@ -38,6 +38,13 @@ def tube_name(segment: Segment, which: str) -> str:
     return f"{segment.name}-{which}"
 
 
+def strain_concentration(rec: dict) -> float:
+    """``k = s / c(β)``: the tube's FE peak strain per unit curvature over the uniform-curvature
+    fibre distance of docs/model.md §3.5, so that the FE peak at any bend is ``k`` times the
+    uniform bound (docs/stiffness.md §7)."""
+    return rec["strain_per_curvature"] / rec["closed_forms"]["fibre_distance"]
+
+
 def tube_json(rec: dict) -> dict:
     """The JSON part of a tube record, with its ratios to the closed forms of docs/model.md §2."""
     out = {k: rec[k] for k in _TUBE_KEYS if k in rec}
@@ -48,7 +55,7 @@ def tube_json(rec: dict) -> dict:
         "EI_lateral/E_I_lateral": rec["EI_lateral"] / cf["E_I_lateral"],
         "EI_bend/E_I_axis": rec["EI_bend"] / cf["E_I_axis"],
         "neutral_axis/neutral_offset": rec["neutral_axis"] / cf["neutral_offset"],
-        "strain_per_curvature/fibre_distance": rec["strain_per_curvature"] / cf["fibre_distance"],
+        "strain_per_curvature/fibre_distance": strain_concentration(rec),
     }
     return out
 
