@@ -170,7 +170,9 @@ def test_matplotlib_is_set_up_in_one_place():
 
 #: What the report may read: the design's types, the check levels, the paper's published numbers
 #: and its own drawing modules; the numbers it draws come computed from the build's stages.
-REPORT_READS = ("catr_fab.design.model", "catr_fab.design.frozen", "catr_fab.check", "catr_fab.validation.paper", "catr_fab.report")
+REPORT_READS = ("catr_fab.design.model", "catr_fab.design.frozen", "catr_fab.check", "catr_fab.validation.paper", "catr_fab.report",
+                # the figure cache's folder and its atomic writer: storage, no computation
+                "catr_fab.io.cache", "catr_fab.io.atomic")
 
 
 def test_the_report_renders_and_computes_nothing():

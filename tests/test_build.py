@@ -93,6 +93,29 @@ def test_builds_on_any_number_of_processes_give_identical_files(built, tmp_path,
     assert [s["stage"] for s in again["stages"]] == [s["stage"] for s in summary["stages"]]
 
 
+def test_a_build_with_every_figure_drawn_afresh_gives_the_same_files(built, tmp_path, monkeypatch):
+    """The other builds of the session take the report's figures from the figure cache; one with
+    an empty figure cache (the FE cache shared) draws them all and writes the same bytes."""
+    from catr_fab.io.cache import cache_dir
+    from catr_fab.report.figure_cache import KIND
+
+    out, _ = built
+    warm = cache_dir(KIND)
+    assert any(p.is_file() for p in warm.rglob("*"))        # the shared build filled it
+    root = tmp_path / "cache"
+    root.mkdir()
+    for kind in ("stiffness", "step"):
+        if cache_dir(kind).exists():
+            (root / kind).symlink_to(cache_dir(kind), target_is_directory=True)
+    monkeypatch.setenv("CATR_FAB_CACHE", str(root))
+    run_build(load_design(None), tmp_path / "fresh")
+    drawn = [p for p in (root / KIND).rglob("*") if p.is_file()]
+    assert len(drawn) >= 10                                  # every figure was drawn here
+    a = json.loads((out / "manifest.json").read_text())["files"]
+    b = json.loads((tmp_path / "fresh" / "manifest.json").read_text())["files"]
+    assert a == b
+
+
 def test_the_layout_keeps_linked_stages_together_and_balances_the_rest():
     from catr_fab.pipeline.layout import plan
 

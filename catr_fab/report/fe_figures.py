@@ -12,10 +12,12 @@ import io
 import numpy as np
 
 from catr_fab.report.drawing import style
+from catr_fab.report.figure_cache import cached
 
 __all__ = ["strain_map_svg"]
 
 
+@cached
 def strain_map_svg(strain_map: dict, tube: dict, kappa: float, limit: float, title: str) -> str:
     """SVG of the equivalent strain over one cell, unrolled, at curvature ``kappa`` (1/mm).
 

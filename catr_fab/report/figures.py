@@ -15,18 +15,20 @@ import functools
 import numpy as np
 
 from catr_fab.report.drawing import pyplot, style
+from catr_fab.report.figure_cache import cached
 
 __all__ = ["svg_of", "new_figure", "theta_vs_dp", "bent_assembly", "slit_closeups",
            "sweep_paths", "workspace_projections", "ik_path", "tube_views"]
 
 
 def _drawn(fn):
-    """Draw ``fn``'s figure in the report's style (:func:`catr_fab.report.drawing.style`)."""
+    """Draw ``fn``'s figure in the report's style (:func:`catr_fab.report.drawing.style`), or take
+    it from the figure cache (:mod:`catr_fab.report.figure_cache`)."""
     @functools.wraps(fn)
     def inner(*args, **kwargs):
         with style("report"):
             return fn(*args, **kwargs)
-    return inner
+    return cached(inner)
 
 
 def new_figure(w: float = 6.4, h: float = 3.6, **kw):

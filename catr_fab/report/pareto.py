@@ -10,10 +10,12 @@ import io
 import math
 
 from catr_fab.report.drawing import style
+from catr_fab.report.figure_cache import cached
 
 __all__ = ["front_figure", "front_files"]
 
 
+@cached
 def front_figure(result, fmt: str = "svg") -> bytes:
     """Render the fronts of an :class:`~catr_fab.optimise.run.OptimiseResult` (``svg`` | ``png``)."""
     segs = result.segments

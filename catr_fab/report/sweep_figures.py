@@ -10,6 +10,7 @@ import io
 import math
 
 from catr_fab.report.drawing import style
+from catr_fab.report.figure_cache import cached
 
 __all__ = ["report_section", "TOP"]
 
@@ -46,10 +47,15 @@ def report_section(summary: dict) -> tuple[dict, str]:
     closure mismatch, and the sensitivity ranking (largest ``|SRC|`` over the lock angles, and
     the ``|SRC|`` on pass/fail).  Deterministic (fixed hash salt, no date).
     """
+    return _section_data(summary), _section_svg(summary)
+
+
+@cached
+def _section_svg(summary: dict) -> str:
+    """The SVG of :func:`report_section` (drawn, or from the figure cache)."""
     from matplotlib.backends.backend_svg import FigureCanvasSVG
     from matplotlib.figure import Figure
 
-    data = _section_data(summary)
     hists = summary["histograms"]
     n_hist = len(hists)
     cols = 3
@@ -79,4 +85,4 @@ def report_section(summary: dict) -> tuple[dict, str]:
                      f"yield {summary['yield']:.1%}", fontsize=9)
         buf = io.StringIO()
         fig.savefig(buf, format="svg", metadata={"Date": None})
-    return data, buf.getvalue()
+    return buf.getvalue()
