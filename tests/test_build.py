@@ -148,7 +148,7 @@ def test_a_cold_stiffness_cache_gives_the_solves_a_process_of_their_own():
     cold = plan(build.STAGES, 2, {"stiffness_cold": True})
     assert [[s.name for s in p] for p in cold.away] == [["stiffness"]]
     warm = plan(build.STAGES, 2, {"stiffness_cold": False})
-    assert any("stiffness" in [s.name for s in p] and len(p) > 1 for p in warm.away)
+    assert any("stiffness" in [s.name for s in p] and len(p) > 1 for p in (warm.home, *warm.away))
 
 
 def test_a_stage_that_writes_what_it_did_not_declare_fails():

@@ -29,6 +29,7 @@ from catr_fab.pipeline.stages import (  # noqa: F401 - re-exported: the stage fu
     stage_kinematics,
     stage_cut,
     stage_job,
+    stage_drawing,
     stage_tolerance,
     stage_stiffness,
     stage_verification,
@@ -63,28 +64,29 @@ RESULTS = ("analyse", "paper", "kinematics", "cut", "job", "tolerance", "stiffne
 STEP_COST = 0.15
 
 #: The stages in pipeline order, with what each reads and writes and its cost: seconds of the
-#: paper design with warm caches, the median of three builds on two processes, each stage's
-#: first imports included (benchmarks/README.md "Build end to end").
+#: paper design with warm caches (the figure cache included), the median of three builds on two
+#: processes, each stage's first imports included (benchmarks/README.md "Build end to end").
 STAGES: list[Stage] = [
     Stage("analyse", stage_analyse, writes=("analyse", "paper"), cost=0.02),
     Stage("kinematics", stage_kinematics, reads=("analyse",), writes=("kinematics",), cost=0.01),
-    Stage("cut", stage_cut, writes=("cut",), cost=1.7),
-    Stage("job", stage_job, writes=("job",), cost=0.6),
-    Stage("tolerance", stage_tolerance, writes=("tolerance",), cost=0.2),
+    Stage("cut", stage_cut, writes=("cut",), cost=1.1),
+    Stage("job", stage_job, writes=("job",), cost=0.3),
+    Stage("drawing", stage_drawing, cost=0.4),
+    Stage("tolerance", stage_tolerance, writes=("tolerance",), cost=0.4),
     # cold: the four tubes of the paper design, 16 CPU seconds (benchmarks/README.md, "Finite elements")
-    Stage("stiffness", stage_stiffness, writes=("stiffness",), cost=1.1, cold_cost=16.0),
-    Stage("optimise", stage_optimise, writes=("optimise",), cost=2.4),
+    Stage("stiffness", stage_stiffness, writes=("stiffness",), cost=0.3, cold_cost=16.0),
+    Stage("optimise", stage_optimise, writes=("optimise",), cost=1.0),
     Stage("verification", stage_verification, writes=("verification", "workspace", "workspace_points", "statics"),
-          cost=1.0),
-    Stage("ik", stage_ik, writes=("ik",), cost=0.1),
-    Stage("pictures", stage_pictures, writes=("mesh_pictures",), cost=0.05),
+          cost=0.45),
+    Stage("ik", stage_ik, writes=("ik",), cost=0.25),
+    Stage("pictures", stage_pictures, writes=("mesh_pictures",), cost=0.1),
     Stage("report-parts", stage_report_parts, reads=("analyse", "paper", "kinematics", "cut", "verification",
                                                      "workspace", "workspace_points", "statics", "ik",
                                                      "mesh_pictures"),
-          writes=("report_parts",), cost=2.9),
-    Stage("mesh", stage_mesh, writes=("mesh",), cost=1.8),
+          writes=("report_parts",), cost=0.1),
+    Stage("mesh", stage_mesh, writes=("mesh",), cost=1.15),
     Stage("step", stage_step, writes=("step",), cost=STEP_COST, opt_in="step"),
-    Stage("inspect", stage_inspect, reads=("mesh",), writes=("inspect",), cost=1.5),
+    Stage("inspect", stage_inspect, reads=("mesh",), writes=("inspect",), cost=0.65),
 ]
 
 #: Stages that consume every other stage's results; they run after :data:`STAGES`, here.

@@ -209,6 +209,16 @@ def stage_tolerance(ctx: BuildContext) -> list[Path]:
     return list(files)
 
 
+def stage_drawing(ctx: BuildContext) -> list[Path]:
+    """A dimensioned shop drawing ``<segment>-<tube>.pdf`` per tube (docs/drawing.md), with the
+    cut stage's mode and kerf and the default tolerances."""
+    from catr_fab.pipeline.drawing_files import write_drawings
+
+    files = write_drawings(ctx.robot, ctx.out, mode=ctx.options.get("cut_mode") or "outline",
+                           kerf=ctx.options.get("kerf"), durable=False)
+    return files
+
+
 def stage_step(ctx: BuildContext) -> list[Path]:
     """Exact STEP solids ``<segment>-<tube>.step`` and ``assembly.step`` (docs/step.md), when asked.
 

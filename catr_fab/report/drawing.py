@@ -18,12 +18,15 @@ _BASE = {"svg.hashsalt": "catr-fab", "svg.fonttype": "none", "font.size": 8}
 
 #: The named settings: ``report`` for the report's own figures (:mod:`catr_fab.report.figures`),
 #: ``fe`` for the strain map, ``front`` for the optimiser's front, ``sweep`` for the sweep's
-#: histograms and rankings.
+#: histograms and rankings, ``shop`` for the shop drawing (:mod:`catr_fab.report.shop_drawing`).
 STYLES: dict[str, dict] = {
     "report": {**_BASE, "font.size": 9, "axes.grid": True, "grid.alpha": 0.3, "figure.dpi": 100},
     "fe": dict(_BASE),
     "front": {**_BASE, "path.simplify": False},
     "sweep": {**_BASE, "svg.hashsalt": "catr-fab-sweep", "axes.grid": True, "grid.alpha": 0.3, "figure.dpi": 100},
+    # the shop drawing (PDF): Type 3 fonts with glyph names, which pdftotext maps back to text,
+    # drawn in a third of the time TrueType subsetting (fonttype 42) takes
+    "shop": {**_BASE, "pdf.fonttype": 3, "pdf.compression": 6, "hatch.linewidth": 0.25},
 }
 
 
