@@ -285,7 +285,8 @@ def _canonical_faces(block) -> Counter:
 def test_replayed_cells_are_the_walked_entities(paper_robot, index):
     """From the fourth cell on the writer replays the third (catr_fab.io.step_replay): the faces
     it writes are the walk's, entity for entity once the ids are resolved.  Only the sharing of
-    equal points between cells may differ (the walk shares a point by value with a far cell)."""
+    equal points between cells may differ (the walk shares a point by value with a far cell, and
+    with it the axis placement of a cell's cylinder that sits at a far cell's circle)."""
     seg, which, _ = list(paper_robot.tubes())[index]
     ts = brep.tube_solid(seg, which)
     assert ts.cells is not None and ts.cells[2] == ts.N - 2
@@ -295,7 +296,7 @@ def test_replayed_cells_are_the_walked_entities(paper_robot, index):
     assert _canonical_faces(replayed) == faces
 
     def others(text):
-        return sum(1 for line in text.splitlines() if "CARTESIAN_POINT" not in line)
+        return sum(1 for line in text.splitlines() if "CARTESIAN_POINT" not in line and "AXIS2_PLACEMENT_3D" not in line)
 
     assert others(replayed.text) == others(walked.text)
     assert replayed.solid_id == replayed.next_id - 1

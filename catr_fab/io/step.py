@@ -36,6 +36,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from catr_fab.io.step_pcurves import PCurves
 from catr_fab.io.step_replay import cell_rule
 from catr_fab.mesh.brep_check import translation
 
@@ -129,6 +130,8 @@ class _Block:
         self.knot_texts: dict = {}
         self.splines: dict = {}
         self.coords: dict = {}
+        self.placed: dict = {}
+        self.pcurves = PCurves(self)
 
     def add(self, body: str) -> int:
         n = self.next
@@ -192,26 +195,34 @@ class _Block:
                 self.analytic[key] = self.add(f"PLANE('',#{key[1]})")
             return self.analytic[key]
         if isinstance(s, Geom_CylindricalSurface):
-            ax = s.Position()
-            # A cylinder moved along its own axis is the same surface: it is written once.
-            key = ("cylinder", self.axis2(ax, None if _along(shift, ax.Direction()) else shift), step_real(s.Radius()))
+            # Moved with its cell even along its own axis: every cell's pcurves are then the same.
+            key = ("cylinder", self.axis2(s.Position(), shift), step_real(s.Radius()))
             if key not in self.analytic:
                 self.analytic[key] = self.add(f"CYLINDRICAL_SURFACE('',#{key[1]},{key[2]})")
             return self.analytic[key]
         if isinstance(s, Geom_BSplineSurface):
-            du, dv, rows, knots, weights = self._poles(s, "surface")
-            point = self.point
-            if shift is None:
-                ids = [",".join([f"#{point(p)}" for p in row]) for row in rows]
-            else:
-                ids = [",".join([f"#{point(_moved(p, shift))}" for p in row]) for row in rows]
-            poles = "((" + "),(".join(ids) + "))"
-            if weights is None:
-                return self.add(f"B_SPLINE_SURFACE_WITH_KNOTS('',{du},{dv},{poles},.UNSPECIFIED.,.F.,.F.,.F.,{knots})")
-            return self.add(f"(BOUNDED_SURFACE() B_SPLINE_SURFACE({du},{dv},{poles},.UNSPECIFIED.,.F.,.F.,.F.) "
-                            f"B_SPLINE_SURFACE_WITH_KNOTS({knots}) GEOMETRIC_REPRESENTATION_ITEM() "
-                            f"RATIONAL_B_SPLINE_SURFACE(({weights})) REPRESENTATION_ITEM('') SURFACE())")
+            # Named by an edge's pcurve or by its face, whichever comes first: written once per
+            # place.  _poles keeps ``s`` alive, so its id stays its own.
+            self._poles(s, "surface")
+            key = (id(s), shift)
+            if key not in self.placed:
+                self.placed[key] = self._bspline_surface(s, shift)
+            return self.placed[key]
         raise TypeError(f"STEP writer: surface type {s.DynamicType().Name()} is not supported")
+
+    def _bspline_surface(self, s, shift) -> int:
+        du, dv, rows, knots, weights = self._poles(s, "surface")
+        point = self.point
+        if shift is None:
+            ids = [",".join([f"#{point(p)}" for p in row]) for row in rows]
+        else:
+            ids = [",".join([f"#{point(_moved(p, shift))}" for p in row]) for row in rows]
+        poles = "((" + "),(".join(ids) + "))"
+        if weights is None:
+            return self.add(f"B_SPLINE_SURFACE_WITH_KNOTS('',{du},{dv},{poles},.UNSPECIFIED.,.F.,.F.,.F.,{knots})")
+        return self.add(f"(BOUNDED_SURFACE() B_SPLINE_SURFACE({du},{dv},{poles},.UNSPECIFIED.,.F.,.F.,.F.) "
+                        f"B_SPLINE_SURFACE_WITH_KNOTS({knots}) GEOMETRIC_REPRESENTATION_ITEM() "
+                        f"RATIONAL_B_SPLINE_SURFACE(({weights})) REPRESENTATION_ITEM('') SURFACE())")
 
     def knots(self, values, mults) -> tuple[str, str]:
         """``("(mults)", "(knots)")`` of a B-spline, kept by value: the slits repeat them."""
@@ -250,15 +261,6 @@ class _Block:
 
 def _moved(p: tuple[float, float, float], shift) -> tuple[float, float, float]:
     return p if shift is None else (p[0] + shift[0], p[1] + shift[1], p[2] + shift[2])
-
-
-def _along(shift, d) -> bool:
-    """Whether the translation ``shift`` (or none) runs along the direction ``d``."""
-    if shift is None:
-        return True
-    x, y, z = shift
-    cx, cy, cz = y * d.Z() - z * d.Y(), z * d.X() - x * d.Z(), x * d.Y() - y * d.X()
-    return cx * cx + cy * cy + cz * cz <= 1e-24 * (x * x + y * y + z * z)
 
 
 def _spline_data(g, kind: str, knots):
@@ -302,6 +304,7 @@ def brep_block(shape, name: str, first_id: int = FIRST_BLOCK_ID, cells=None) -> 
     sub-shape placed by more than a translation, a trimmed or offset curve or surface).
     """
     from OCP.BRep import BRep_Tool
+    from OCP.Geom import Geom_BSplineCurve
     from OCP.OCP.collections import (
         IndexedMap_TopoDS_Shape_TopTools_ShapeMapHasher as IndexedMap,
     )
@@ -352,7 +355,14 @@ def brep_block(shape, name: str, first_id: int = FIRST_BLOCK_ID, cells=None) -> 
             where = TopLoc_Location()
             c = curve_of(ef, where, 0.0, 0.0)
             v0, v1 = first_vertex(ef), last_vertex(ef)
-            n = eid[i] = b.add(f"EDGE_CURVE('',#{vertex(v0)},#{vertex(v1)},#{b.curve(c, _shift(where))},.T.)")
+            geometry = b.curve(c, _shift(where))
+            if isinstance(c, Geom_BSplineCurve):
+                # Its pcurves too: a reader's projection of a B-spline is not exact (step_pcurves).
+                at = ef.Location()
+                geometry = b.pcurves.surface_curve(geometry, [
+                    (b.surface(rep.Surface(), _shift(at.Multiplied(rep.Location()))), rep.PCurve(), rep.First(),
+                     rep.Last()) for rep in ef.TShape().Curves() if rep.IsCurveOnSurface()])
+            n = eid[i] = b.add(f"EDGE_CURVE('',#{vertex(v0)},#{vertex(v1)},#{geometry},.T.)")
         return n
 
     def face(f) -> int:
