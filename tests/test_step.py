@@ -4,8 +4,9 @@ Expected values are closed forms: the volume of a tube with N radial slits of ar
 (``π (R_o² - R_i²) H - N (A / R_o)(R_o² - R_i²)/2``, the same formula the mesh inspection uses),
 the genus ``1 + N``, the box ``OD × OD × H``.  The paper's four tubes are checked on the shape
 (≈ 1.5 s each); a small two-tube design (4 and 5 slits) is written and read back by OCP and by
-gmsh, and covers the command, the assembly and the bytes.  Reading a paper tube back costs 2-4 s
-per reader; every file of the paper design is read back too (≈ 1 min, the suite's longest test).
+gmsh, and covers the command, the assembly and the bytes.  Reading a paper tube back costs 2-5 s
+per reader; every file of the paper design is read back too, and put through OCC's boolean
+pre-check (≈ 1 min, the suite's longest test).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from catr_fab.io import step
 from catr_fab.pipeline import step_files
 from catr_fab.io.design_toml import load_design
 from catr_fab.mesh import brep
+from catr_fab.mesh.brep_analyzer import analyse
 from catr_fab.mesh.brep_check import (
     check_shape,
     check_solid,
@@ -437,7 +439,11 @@ def test_paper_design_files_read_back(paper_robot, tmp_path, gmsh_session):
         assert t["passed"] is True, t
         (_name, volume, _box), = gmsh_volumes(gmsh_session, path)
         assert volume == pytest.approx(t["volume_analytic"], rel=READ_BACK_REL)
-        assert topology_counts(step.read_step(path))["genus"] == 1 + t["details"]["N"]
+        shape = step.read_step(path)
+        assert topology_counts(shape)["genus"] == 1 + t["details"]["N"]
+        # OCC's boolean pre-check of what a CAD program reads (tests/test_step_analyzer.py).
+        bop = analyse(shape)
+        assert bop["passed"] is True and bop["max_deviation"] <= bop["tolerance"] / 100, (t["name"], bop)
     vols = gmsh_volumes(gmsh_session, files[-1])
     assert len(vols) == len(summary["tubes"])
     assert sum(v for _, v, _ in vols) == pytest.approx(sum(t["volume_analytic"] for t in summary["tubes"]),

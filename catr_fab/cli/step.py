@@ -33,9 +33,12 @@ def cmd_step(args) -> int:
             verdict = ("PASS" if t["passed"] else "FAIL") + (" (cached)" if t.get("cached") else "")
             volume = "?" if t["volume"] is None else f"{t['volume']:.9g}"
             rel = "?" if t["relative_error"] is None else f"{t['relative_error']:+.1e}"
+            a = t.get("analyzer")
+            bop = "analyzer ?" if a is None else (f"{sum(n or 0 for n in a['faults'].values())} analyzer faults "
+                                                  f"(curves on surfaces within {a['max_deviation']:.1e} mm)")
             lines.append(f"  {t['file']}: {verdict}  valid {t['valid']}, {t['solids']} solid, "
                          f"volume {volume} mm³ ({rel} vs analytic), "
-                         f"{t['through_holes']} through-holes, {t['bytes'] / 1e6:.1f} MB")
+                         f"{t['through_holes']} through-holes, {bop}, {t['bytes'] / 1e6:.1f} MB")
         a = summary["assembly"]
         lines.append(f"  {a['file']}: {len(a['parts'])} named solids placed as in assembly.glb, "
                      f"{a['bytes'] / 1e6:.1f} MB")
@@ -49,7 +52,8 @@ def register(sub) -> None:
     design_arg(sp)
     sp.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
     sp.add_argument("--no-check", action="store_true",
-                    help="skip the checks of the solids (BRepCheck, volume, through-holes, bounding box)")
+                    help="skip the checks of the solids (BRepCheck, volume, through-holes, bounding box, "
+                         "OCC's boolean pre-check)")
     sp.add_argument("--no-cache", action="store_true",
                     help="build, write and check every tube anew (default: a tube whose solid and code are unchanged "
                          "is read from the STEP cache: $CATR_FAB_CACHE/step, else $XDG_CACHE_HOME/catr_fab/step, "

@@ -130,7 +130,7 @@ def cutlist(robot: Robot, plan: CutPlan, files: dict | None = None, jobs: dict |
                         "from the tube's own spine centreline, 0..pi*OD (mm), or rotary degrees "
                         "A = 360 Y/(pi OD) when y_unit = deg; the seam Y = 0 = pi*OD lies on the spine"),
         "layers": {"CUT": "through cut", "OUTLINE": "tube boundary, not cut", "MARK": "engrave (fiducial)",
-                   "ANNOTATION": "notes, not cut"},
+                   "ANNOTATION": "printed notes, never cut (CAM ignores this layer)"},
         "mode": plan.mode,
         "kerf": plan.kerf,
         "rotary": plan.rotary,

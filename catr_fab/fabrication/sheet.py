@@ -13,7 +13,7 @@ import numpy as np
 
 from catr_fab import tolerances
 from catr_fab.design.model import Segment
-from catr_fab.fabrication import arcs
+from catr_fab.fabrication import annotation, arcs
 from catr_fab.fabrication.pattern import (PatternError, flatten, slit_centreline, slit_contour,
                                           tube_subject, tube_total_length, wave)
 
@@ -168,18 +168,17 @@ def cut_sheet(segment: Segment, which: str, mode: str = "outline", kerf: float |
                 layers["MARK"].append(SheetPath(pts, np.zeros(2), False, tag))
     texts = []
     if annotate:
-        th = min(0.5, H / 8.0)  # text height, mm
         yu = "rotary A deg = 360 Y/(pi OD)" if rotary else "arc length mm"
-        lines = [
-            f"{name}  OD {tube.od:g} ID {tube.id:g} mm  {tube.material.name}  units mm",
-            f"X axial from base end; Y {yu}; seam Y=0 on own spine centreline",
-            f"N {s.N} slits, n {s.n}, d_s {s.d_s:g}, pitch {s.pitch:.6g}; slit ends rounded r {s.d_s / 2:g} (stress relief)",
-            f"mode {mode}, kerf {kerf_used:g} mm; pattern X {xb:g}..{xb + L:g}",
+        phrases = [
+            f"{name}  OD {tube.od:g} ID {tube.id:g} mm  {tube.material.name}", "units mm", "X axial from base end",
+            f"Y {yu}", "seam Y=0 on own spine centreline",
+            f"N {s.N} slits, n {s.n}, d_s {s.d_s:g}, pitch {s.pitch:.6g}",
+            f"slit ends rounded r {s.d_s / 2:g} (stress relief)", f"mode {mode}, kerf {kerf_used:g} mm",
+            f"pattern X {xb:g}..{xb + L:g}", "this layer is not cut",
         ]
-        x_text = 0.5 if tube.base_length >= 8.0 else 0.0
-        for j, line in enumerate(lines):
-            # text height in mm along X: in a rotary file the Y numbers are degrees, the glyphs stay mm
-            texts.append((x_text, (H / 2.0 + (1.5 - j) * th * 1.4) * yscale, th, line))
+        # Text height in mm along X: in a rotary file the Y numbers are degrees, the glyphs stay mm.
+        texts = [(x, y * yscale, h, line) for x, y, h, line in
+                 annotation.layout(phrases, width=W, height=H, pattern=(xb, xb + L))]
 
     w = wave(tube, L)
     info = {

@@ -6,7 +6,9 @@ R2013 document, ``$INSUNITS = 4`` (millimetres), ``$MEASUREMENT = 1`` (metric), 
   or one open LWPOLYLINE per slit centreline (centreline mode);
 - ``OUTLINE`` (grey, hairline, not cut): the tube boundary, total length × π·OD;
 - ``MARK`` (green, hairline, engrave): the fiducial tick across the spine centreline;
-- ``ANNOTATION`` (white/black, not plotted): notes on units, axes, mode and kerf.
+- ``ANNOTATION`` (white/black, plotted, never cut): notes on units, axes, mode and kerf, in an
+  uncut end of the tube, clear of the pattern (:mod:`catr_fab.fabrication.annotation`).  CAM
+  must ignore this layer; it is there for prints and readers.
 
 Deterministic: handles are allocated in creation order, and the header's dates and GUIDs
 (``$TDCREATE``, ``$TDUPDATE``, ``$VERSIONGUID``, ``$FINGERPRINTGUID``, ezdxf's own metadata
@@ -20,6 +22,7 @@ import contextlib
 import io
 from pathlib import Path
 
+from catr_fab.fabrication import annotation
 from catr_fab.fabrication.sheet import CutSheet
 from catr_fab.io.atomic import write_bytes
 
@@ -30,7 +33,7 @@ LAYER_STYLE = {
     "CUT": (1, True),
     "OUTLINE": (8, True),
     "MARK": (3, True),
-    "ANNOTATION": (7, False),
+    "ANNOTATION": (7, True),
 }
 
 
@@ -42,7 +45,8 @@ def dxf_document(sheet: CutSheet):
     doc = ezdxf.new("R2013", setup=False, units=units.MM)
     doc.header["$MEASUREMENT"] = 1
     doc.header["$LUNITS"] = 2
-    doc.header["$EXTMIN"] = (0.0, 0.0, 0.0)
+    # Notes set under the sheet (an end too short for them) widen the extents downwards.
+    doc.header["$EXTMIN"] = (0.0, -annotation.below(sheet.texts), 0.0)
     doc.header["$EXTMAX"] = (float(sheet.width), float(sheet.height), 0.0)
     for name, (color, plot) in LAYER_STYLE.items():
         layer = doc.layers.add(name, color=color)

@@ -15,8 +15,10 @@ machine:
 * **Geometry**: ``PLANE``, ``CYLINDRICAL_SURFACE``, ``B_SPLINE_SURFACE_WITH_KNOTS``, ``LINE``,
   ``CIRCLE``, ``B_SPLINE_CURVE_WITH_KNOTS`` (rational ones as the standard complex entities), with
   reals at 12 significant digits (≤ 4e-11 mm at 71 mm, far below the 1e-9 mm the curves are
-  fitted to).  Edges carry their 3D curves only; a reader computes the pcurves by projection
-  (OCP and gmsh do, to 1e-7 mm; their volumes then agree with the closed form to ~1e-8).
+  fitted to).  An edge on a B-spline carries its pcurves too (``SURFACE_CURVE``,
+  :mod:`catr_fab.io.step_pcurves`): a reader's projection of it is not exact.  The other edges
+  carry their 3D curves only, which every reader projects exactly.  Each cell's faces lie on
+  surfaces moved with the cell (a cylinder too), so every cell has the same pcurves.
 * **Topology**: ``MANIFOLD_SOLID_BREP`` > ``CLOSED_SHELL`` > ``ADVANCED_FACE`` > ``FACE_BOUND``
   > ``EDGE_LOOP`` > ``ORIENTED_EDGE`` > ``EDGE_CURVE`` > ``VERTEX_POINT``; every loop runs
   counter-clockwise about its face's outward normal.

@@ -54,7 +54,8 @@ STEP_CACHE_LIMIT = 2_000_000_000
 #: The modules whose source is part of the key: they make the contour, the entities and the checks.
 _CODE = ("catr_fab.fabrication.pattern", "catr_fab.fabrication.arcs", "catr_fab.design.slit_geometry",
          "catr_fab.physics.slit", "catr_fab.mesh.brep", "catr_fab.mesh.brep_segments", "catr_fab.mesh.brep_check",
-         "catr_fab.io.step", "catr_fab.io.step_replay", "catr_fab.pipeline.step_files", "catr_fab.tolerances")
+         "catr_fab.mesh.brep_analyzer", "catr_fab.io.step", "catr_fab.io.step_pcurves", "catr_fab.io.step_replay",
+         "catr_fab.pipeline.step_files", "catr_fab.tolerances")
 
 #: Installed packages whose version is part of the key (OCP as either of its distributions).
 _PACKAGES = (("ocp", ("cadquery-ocp-novtk", "cadquery-ocp")), ("numpy", ("numpy",)))
@@ -63,7 +64,8 @@ _PACKAGES = (("ocp", ("cadquery-ocp-novtk", "cadquery-ocp")), ("numpy", ("numpy"
 _ID = re.compile(rb"#(\d+)")
 
 #: The check keys a checked entry must hold.
-_CHECK_KEYS = ("valid", "solids", "volume", "volume_analytic", "relative_error", "through_holes", "passed", "details")
+_CHECK_KEYS = ("valid", "solids", "volume", "volume_analytic", "relative_error", "through_holes", "analyzer", "passed",
+               "details")
 
 
 def _versions() -> dict:

@@ -18,7 +18,7 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
-from catr_fab.fabrication import arcs
+from catr_fab.fabrication import annotation, arcs
 from catr_fab.fabrication.sheet import CutSheet
 from catr_fab.io.atomic import write_text
 
@@ -64,16 +64,20 @@ def svg_text(sheet: CutSheet) -> str:
     """The SVG document of ``sheet`` as text."""
     W, H = float(sheet.width), float(sheet.height)
     flip = f"matrix(1 0 0 -1 0 {_f(H)})"
+    # Notes set under the sheet (an end too short for them, catr_fab.fabrication.annotation)
+    # widen the page downwards; the sheet keeps its place.
+    page = H + annotation.below(sheet.texts)
     unit = "mm" if sheet.y_unit == "mm" else "mm (Y in rotary degrees)"
     out = [
         '<?xml version="1.0" encoding="UTF-8" standalone="no"?>',
         (f'<svg xmlns="http://www.w3.org/2000/svg" '
          f'xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape" version="1.1" '
-         f'width="{_f(W)}mm" height="{_f(H)}mm" viewBox="0 0 {_f(W)} {_f(H)}">'),
+         f'width="{_f(W)}mm" height="{_f(page)}mm" viewBox="0 0 {_f(W)} {_f(page)}">'),
         f"<title>{escape(sheet.name)} unrolled cut pattern</title>",
         (f"<desc>catr_fab cut sheet, units {unit}. X = axial from the base end, Y = arc length on the "
          "outer surface (up), seam Y = 0 on the tube's own spine centreline. Layers CUT (cut), "
-         "OUTLINE (tube boundary, not cut), MARK (engrave), ANNOTATION (not cut).</desc>"),
+         "OUTLINE (tube boundary, not cut), MARK (engrave), ANNOTATION (printed notes, never cut: CAM "
+         "ignores it).</desc>"),
     ]
     for name in ("OUTLINE", "MARK", "CUT"):
         colour = LAYER_COLOURS[name]

@@ -25,8 +25,6 @@ once, so there the analyser sees the whole solid.
 
 from __future__ import annotations
 
-import time
-
 __all__ = ["MODES", "analyse", "curve_on_surface_deviation"]
 
 #: The modes :func:`analyse` reports, in its order.
@@ -97,29 +95,31 @@ def _faults(shape, **modes) -> list:
     return list(a.GetCheckResult())
 
 
-def analyse(shape, *, self_interference: bool = False, groups=None) -> dict:
+def analyse(shape, *, self_interference: bool = False, faces=None) -> dict:
     """The analyser's faults of ``shape`` by mode (module docstring), and the measured margin.
 
     Returns ``{"faults": {mode: count or None (not run), "other": count of any other status,
     when there is one}, "statuses": {status name: count},
-    "max_deviation": mm, "tolerance": mm, "passed": bool, "seconds": float}``.  ``groups``:
-    :func:`catr_fab.mesh.brep_check.placed_faces` of ``shape``, when already made.
+    "max_deviation": mm, "tolerance": mm, "passed": bool}``.  ``faces``: the faces to analyse,
+    by default every face of ``shape`` at every place; one face per group of
+    :func:`catr_fab.mesh.brep_check.placed_faces` is enough (module docstring).
     """
     from OCP.BRep import BRep_Tool
-    from OCP.TopAbs import TopAbs_EDGE
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
     from OCP.TopExp import TopExp_Explorer
     from OCP.TopoDS import TopoDS
 
-    from catr_fab.mesh.brep_check import placed_faces
-
-    t0 = time.perf_counter()
-    groups = placed_faces(shape) if groups is None else groups
+    if faces is None:
+        faces, ex = [], TopExp_Explorer(shape, TopAbs_FACE)
+        while ex.More():
+            faces.append(ex.Current())
+            ex.Next()
     faults = dict.fromkeys(MODES, 0)
     statuses: dict = {}
     deviation, tolerance = 0.0, 0.0
     found = {"curve_on_surface": "BOPAlgo_InvalidCurveOnSurface", "small_edge": "BOPAlgo_TooSmallEdge",
              "continuity": "BOPAlgo_GeomAbs_C0"}
-    for face, _places, _shifts, _others in groups:
+    for face in faces:
         face = TopoDS.Face(face)
         for r in _faults(face, CurveOnSurfaceMode=True, SmallEdgeMode=True, ContinuityMode=True):
             status = r.GetCheckStatus().name
@@ -141,4 +141,4 @@ def analyse(shape, *, self_interference: bool = False, groups=None) -> dict:
     else:
         faults["self_interference"] = None
     return {"faults": faults, "statuses": statuses, "max_deviation": deviation, "tolerance": tolerance,
-            "passed": not any(faults.values()), "seconds": time.perf_counter() - t0}
+            "passed": not any(faults.values())}

@@ -296,11 +296,16 @@ def check_shape(shape, *, R_o: float, length: float, N: int, volume_analytic: fl
     ``volume`` (``BRepGProp``) against ``volume_analytic``: ``relative_error``.
     ``through_holes``: genus - 1 (:func:`topology_counts`); ``details.hole_wires`` counts the
     holes in the outer skin as a second opinion.  ``details.bounding_box``: the bounds against
-    ``[-R_o, R_o]² × [0, length]``.  ``passed``: all of them within ``volume_rel`` / ``bbox_abs``
-    and ``through_holes == hole_wires == N``.
+    ``[-R_o, R_o]² × [0, length]``.  ``analyzer``: OCC's boolean pre-check
+    (:func:`catr_fab.mesh.brep_analyzer.analyse`: curves on surfaces, small edges, continuity,
+    faces rebuilt from their edges).  ``passed``: all of them within ``volume_rel`` /
+    ``bbox_abs``, ``through_holes == hole_wires == N`` and no analyser fault.
     """
+    from catr_fab.mesh.brep_analyzer import analyse
+
     groups = placed_faces(shape)
     valid = is_valid(shape, groups)
+    analyser = analyse(shape, faces=[g[0] for g in groups])
     topo = topology_counts(shape)
     volume = shape_volume(shape, groups)
     bounds = shape_bounds(shape, groups)
@@ -310,7 +315,7 @@ def check_shape(shape, *, R_o: float, length: float, N: int, volume_analytic: fl
     holes = hole_wires(shape, R_o)
     rel = (volume - volume_analytic) / volume_analytic
     passed = (valid and topo["solids"] == 1 and abs(rel) <= volume_rel and through == N and holes == N
-              and bbox_err <= bbox_abs)
+              and bbox_err <= bbox_abs and analyser["passed"])
     return {
         "valid": valid,
         "solids": topo["solids"],
@@ -318,6 +323,7 @@ def check_shape(shape, *, R_o: float, length: float, N: int, volume_analytic: fl
         "volume_analytic": volume_analytic,
         "relative_error": rel,
         "through_holes": through,
+        "analyzer": analyser,
         "passed": bool(passed),
         "details": {
             "N": N,

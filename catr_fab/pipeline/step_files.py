@@ -76,7 +76,8 @@ def write_step(robot, out: str | Path, *, check: bool = True, assembly: bool = T
     Each tube is one named solid in its tube frame (docs/model.md §1.4), mm; the assembly places
     them as ``assembly.glb`` does (:func:`catr_fab.mesh.assembly.assembly_placement`, along ``z``).
     ``check`` adds the solid's checks (:func:`catr_fab.mesh.brep_check.check_solid`: ``BRepCheck``,
-    solid count, volume against the closed form, through-holes, bounding box) to the summary;
+    solid count, volume against the closed form, through-holes, OCC's boolean pre-check
+    ``BOPAlgo_ArgumentAnalyzer``, bounding box) to the summary;
     without it those keys are ``None`` (``volume_analytic`` is always there).  ``assembly=False``
     leaves ``assembly.step`` out (it is as large as all the tube files together).  The tubes are
     built, checked and serialised in ``workers`` processes.  ``durable=False`` writes plain files
@@ -87,7 +88,7 @@ def write_step(robot, out: str | Path, *, check: bool = True, assembly: bool = T
 
     Returns ``(files, summary)``: the written paths and the docs/model.md §8 ``step`` dict
     ``{"tubes": [{"name", "file", "valid", "solids", "volume", "volume_analytic",
-    "relative_error", "through_holes", "passed", "details", "bytes", "seconds", "cached"}],
+    "relative_error", "through_holes", "analyzer", "passed", "details", "bytes", "seconds", "cached"}],
     "assembly": {"file", "name", "parts", "placement_z", "bytes"} or None, "units": "mm", ...}``.
     """
     from catr_fab.fabrication import pattern
@@ -146,8 +147,8 @@ def write_step(robot, out: str | Path, *, check: bool = True, assembly: bool = T
         name = f"{block.name}.step"
         files.append(put(out / name, part_chunks(block, name, system)))
         row = {"name": block.name, "file": name}
-        keys = ("valid", "solids", "volume", "volume_analytic", "relative_error", "through_holes", "passed",
-                "details")
+        keys = ("valid", "solids", "volume", "volume_analytic", "relative_error", "through_holes", "analyzer",
+                "passed", "details")
         row.update({k: checks.get(k) for k in keys})
         row["bytes"] = files[-1].stat().st_size
         row["seconds"] = secs
