@@ -374,6 +374,44 @@ def test_part_file_read_back(small_build, gmsh_session):
         assert box[2] == pytest.approx(0.0, abs=1e-6) and box[5] == pytest.approx(H, abs=1e-6)
 
 
+def _box(shape) -> tuple[float, ...]:
+    """``(xmin, ymin, zmin, xmax, ymax, zmax)`` of a shape by OCP (exact geometry, no gap)."""
+    from OCP.BRepBndLib import BRepBndLib
+    from OCP.Bnd import Bnd_Box
+
+    b = Bnd_Box()
+    b.SetGap(0.0)
+    BRepBndLib.AddOptimal_s(shape, b, False, False)
+    lo, hi = b.CornerMin(), b.CornerMax()
+    return (lo.X(), lo.Y(), lo.Z(), hi.X(), hi.Y(), hi.Z())
+
+
+def test_along_y_the_box_is_od_by_length_by_od(small_design, small_build, tmp_path, gmsh_session):
+    """``--axis y``: each file's one solid is the z file's turned -90° about x (z onto y, y onto
+    -z): OD × length × OD along Y, read by OCP and by gmsh, the same volume."""
+    robot, _out, _files, summary_z = small_build
+    files, summary = step_files.write_step(robot, tmp_path, workers=2, cache=True, axis="y")
+    assert summary["axis"] == "y"
+    for seg, which, tube in robot.tubes():
+        name = f"{seg.name}-{which}"
+        H = tube.base_length + seg.length + tube.tip_length
+        shape = step.read_step(tmp_path / f"{name}.step")
+        assert topology_counts(shape)["solids"] == 1
+        x0, y0, z0, x1, y1, z1 = _box(shape)
+        assert (y0, y1) == (pytest.approx(0.0, abs=1e-6), pytest.approx(H, abs=1e-6))
+        assert x1 - x0 == pytest.approx(tube.od, abs=1e-6) and z1 - z0 == pytest.approx(tube.od, abs=1e-6)
+        t = next(t for t in summary_z["tubes"] if t["name"] == name)
+        assert shape_volume(shape) == pytest.approx(t["volume_analytic"], rel=READ_BACK_REL)
+        (vname, volume, box), = gmsh_volumes(gmsh_session, tmp_path / f"{name}.step")
+        assert vname.endswith(name) and volume == pytest.approx(t["volume_analytic"], rel=READ_BACK_REL)
+        assert box[1] == pytest.approx(0.0, abs=1e-5) and box[4] == pytest.approx(H, abs=1e-5)
+        # gmsh's box is OCC's quick one, loose across curved faces by up to 0.1 %: OD, not exactly
+        assert box[3] - box[0] == pytest.approx(tube.od, rel=2e-3) and box[5] - box[2] == pytest.approx(tube.od, rel=2e-3)
+    asm = step.read_step(tmp_path / "assembly.step")
+    x0, y0, z0, x1, y1, z1 = _box(asm)
+    assert y1 - y0 > max(x1 - x0, z1 - z0)          # the assembly runs along y too
+
+
 def test_write_step_small_design(small_build, gmsh_session):
     robot, out, files, summary = small_build
     from catr_fab.mesh.assembly import assembly_placement

@@ -25,6 +25,7 @@ def cmd_build(args) -> int:
 
         summary = run_build(robot, dest, options={"chord": getattr(args, "chord", None),
                                                   "step": bool(getattr(args, "step", False)),
+                                                  "step_axis": getattr(args, "step_axis", "z"),
                                                   "workers": getattr(args, "workers", None),
                                                   "convergence": bool(getattr(args, "convergence", False))},
                             progress=progress if bar is not None else None)
@@ -78,6 +79,8 @@ def register(sub) -> None:
                     help="also write the exact STEP solids <segment>-<tube>.step and assembly.step (as `catr-fab step` "
                          "does; checked in inspection.json; adds 54 MB on the paper design; an unchanged tube is read from "
                          "the STEP cache, a new one takes seconds)")
+    sp.add_argument("--step-axis", choices=("z", "y"), default="z",
+                    help="with --step: the tube axis of the STEP files, z (default) or y (as `catr-fab step --axis`)")
     sp.add_argument("--workers", type=_workers, default=None, metavar="N",
                     help="processes the stages may use (default: one per core); the files are the same for any N")
     sp.add_argument("--convergence", action="store_true",

@@ -19,7 +19,8 @@ def cmd_step(args) -> int:
         from catr_fab.errors import InputError
 
         raise InputError(f"--workers = {args.workers}: must be at least 1")
-    files, summary = write_step(robot, out, check=not args.no_check, workers=args.workers, cache=not args.no_cache)
+    files, summary = write_step(robot, out, check=not args.no_check, workers=args.workers, cache=not args.no_cache,
+                                axis=args.axis)
     passed = all(t["passed"] is not False for t in summary["tubes"])
     if args.json:
         emit_json({"design": robot.name, "files": [str(f) for f in files], **summary})
@@ -60,6 +61,9 @@ def register(sub) -> None:
                          "else ~/.cache/catr_fab/step)")
     sp.add_argument("--workers", type=int, default=2, metavar="N",
                     help="processes that build, check and write the tubes (default 2)")
+    sp.add_argument("--axis", choices=("z", "y"), default="z",
+                    help="the tube axis of the files: z (the tube frame, default) or y (for shops that model tubes "
+                         "along Y: each tube file an assembly of its one part turned onto Y)")
     sp.add_argument("--strict", action="store_true", help="exit 1 when a check fails")
     sp.add_argument("--json", action="store_true", help="print the docs/model.md §8 step JSON")
     sp.set_defaults(func=cmd_step)

@@ -536,23 +536,35 @@ def part_chunks(block: BrepBlock, file_name: str, system: str = "catr-fab"):
     return [_header(file_name, f"exact B-rep of {block.name}", system), "\n".join(s.lines) + "\n", block.text, _FOOTER]
 
 
+#: The axes a file may model the tubes along: ``z`` (the tube frame, the default) or ``y`` (for
+#: shops whose CAM wants the tube along Y; docs/step.md "Along Y").
+AXES = ("z", "y")
+
+
 def assembly_step(name: str, parts: list[tuple[BrepBlock, float]], file_name: str, *,
-                  system: str = "catr-fab") -> str:
+                  system: str = "catr-fab", axis: str = "z") -> str:
     """A STEP assembly ``name`` of the parts ``(block, dz)``, each placed at ``z + dz`` (mm).
 
     The blocks must have disjoint id ranges (number them consecutively from
-    :data:`FIRST_BLOCK_ID`); each part keeps its own product and name.
+    :data:`FIRST_BLOCK_ID`); each part keeps its own product and name.  ``axis = "y"`` turns the
+    whole assembly by -90° about ``x`` (tube axis ``z`` onto ``y``, ``y`` onto ``-z``), each part
+    then placed at ``y + dz``.
     """
-    return "".join(assembly_chunks(name, parts, file_name, system))
+    return "".join(assembly_chunks(name, parts, file_name, system, axis))
 
 
-def assembly_chunks(name: str, parts: list[tuple[BrepBlock, float]], file_name: str, system: str = "catr-fab"):
+def assembly_chunks(name: str, parts: list[tuple[BrepBlock, float]], file_name: str, system: str = "catr-fab",
+                    axis: str = "z"):
+    if axis not in AXES:
+        raise ValueError(f"axis = {axis!r}: one of {AXES}")
     s = _Structure()
     root_pd, root_pds = s.product(name)
     placements = []
+    along = s.z if axis == "z" else s.add("DIRECTION('',(0.,1.,0.))")
     for block, dz in parts:
-        p = s.add(f"CARTESIAN_POINT('',(0.,0.,{step_real(dz)}))")
-        placements.append(s.add(f"AXIS2_PLACEMENT_3D('',#{p},#{s.z},#{s.x})"))
+        at = f"0.,0.,{step_real(dz)}" if axis == "z" else f"0.,{step_real(dz)},0."
+        p = s.add(f"CARTESIAN_POINT('',({at}))")
+        placements.append(s.add(f"AXIS2_PLACEMENT_3D('',#{p},#{along},#{s.x})"))
     root_rep = s.add(f"SHAPE_REPRESENTATION('',(#{s.origin},{','.join(f'#{n}' for n in placements)}),#{s.ctx})")
     s.add(f"SHAPE_DEFINITION_REPRESENTATION(#{root_pds},#{root_rep})")
     for (block, _dz), place in zip(parts, placements):

@@ -22,6 +22,7 @@ from pathlib import Path
 from catr_fab.design.model import Robot
 from catr_fab.io.atomic import UMASK, write_text
 from catr_fab.pipeline.layout import Stage, check_declarations, plan
+from catr_fab.pipeline.shop_files import stage_shop
 from catr_fab.pipeline.stages import (  # noqa: F401 - re-exported: the stage functions and their context
     BuildContext,
     json_text,
@@ -93,6 +94,7 @@ STAGES: list[Stage] = [
 FINAL_STAGES: list[Stage] = [
     Stage("limits", stage_limits, reads=("kinematics", "stiffness"), final=True),
     Stage("inspection", stage_inspection, reads=("inspect", "step"), writes=("inspect",), final=True),
+    Stage("shop", stage_shop, reads=("job",), final=True),
     Stage("report", stage_report, reads=RESULTS, final=True),
 ]
 
@@ -289,7 +291,8 @@ def run_build(robot: Robot, dest: Path, options: dict | None = None, progress=No
             record(stage.name, dt, files)
         order = {s.name: k for k, s in enumerate(STAGES + FINAL_STAGES)}
         stages.sort(key=lambda s: order.get(s["stage"], len(order)))
-        files = sorted(p for p in tmp.rglob("*") if p.is_file())
+        # sorted by the path as written (posix text), so shop/… and shop-….zip keep one order
+        files = sorted((p for p in tmp.rglob("*") if p.is_file()), key=lambda p: p.relative_to(tmp).as_posix())
         manifest = {
             "catr_fab_version": __version__,
             "design": robot.name,

@@ -234,7 +234,8 @@ def stage_step(ctx: BuildContext) -> list[Path]:
     from catr_fab.pipeline.step_files import write_step
 
     files, data = write_step(ctx.robot, ctx.out, check=True, assembly=True, cache=ctx.options.get("step_cache", True),
-                             workers=int(ctx.options.get("mesh_workers", 2)), durable=False)
+                             workers=int(ctx.options.get("mesh_workers", 2)), durable=False,
+                             axis=ctx.options.get("step_axis") or "z")
     for tube in data["tubes"]:
         # Timings and whether the tube came from the STEP cache stay out of the files (same
         # design, same bytes); a cached tube's checks are those of the same bytes.

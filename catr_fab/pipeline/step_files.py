@@ -70,7 +70,7 @@ def _write_chunks(path: Path, chunks, durable: bool) -> Path:
 
 
 def write_step(robot, out: str | Path, *, check: bool = True, assembly: bool = True, workers: int = 2,
-               durable: bool = True, cache=True):
+               durable: bool = True, cache=True, axis: str = "z"):
     """Write ``<segment>-<tube>.step`` for every tube and ``assembly.step`` (docs/step.md; docs/model.md §8).
 
     Each tube is one named solid in its tube frame (docs/model.md §1.4), mm; the assembly places
@@ -84,7 +84,9 @@ def write_step(robot, out: str | Path, *, check: bool = True, assembly: bool = T
     instead of atomic, fsynced ones (for a folder that is itself swapped into place when complete).
     ``cache``: a tube whose inputs and code are unchanged is read from the STEP cache
     (:mod:`catr_fab.io.step_cache`; ``True`` or ``None`` its default folder, a path another,
-    ``False`` none) and its row says ``"cached": true``.
+    ``False`` none) and its row says ``"cached": true``.  ``axis = "y"`` models every file along
+    ``y`` instead of ``z`` (docs/step.md "Along Y"): each tube file is then an assembly of its one
+    part, turned -90° about ``x``; the solids, their checks and the cache are those of ``z``.
 
     Returns ``(files, summary)``: the written paths and the docs/model.md §8 ``step`` dict
     ``{"tubes": [{"name", "file", "valid", "solids", "volume", "volume_analytic",
@@ -145,7 +147,11 @@ def write_step(robot, out: str | Path, *, check: bool = True, assembly: bool = T
     files, rows = [], []
     for block, (_b, checks, secs), cached in zip(blocks, results, [h is not None for h in hits]):
         name = f"{block.name}.step"
-        files.append(put(out / name, part_chunks(block, name, system)))
+        if axis == "z":
+            files.append(put(out / name, part_chunks(block, name, system)))
+        else:
+            files.append(put(out / name, assembly_chunks(f"{block.name} along {axis}", [(block, 0.0)], name,
+                                                         system, axis)))
         row = {"name": block.name, "file": name}
         keys = ("valid", "solids", "volume", "volume_analytic", "relative_error", "through_holes", "analyzer",
                 "passed", "details")
@@ -159,13 +165,14 @@ def write_step(robot, out: str | Path, *, check: bool = True, assembly: bool = T
         place = assembly_placement(robot)
         files.append(put(out / "assembly.step",
                          assembly_chunks(robot.name, [(b, place[b.name]) for b in blocks], "assembly.step",
-                                          system)))
+                                          system, axis)))
         asm = {"file": "assembly.step", "name": robot.name, "parts": [b.name for b in blocks],
                "placement_z": {b.name: place[b.name] for b in blocks}, "bytes": files[-1].stat().st_size}
     summary = {
         "tubes": rows,
         "assembly": asm,
         "units": "mm",
+        "axis": axis,
         "schema": "AP214 (automotive_design)",
         "curve_tolerance": CURVE_TOL,
         "seconds": time.perf_counter() - t0,
