@@ -30,6 +30,9 @@ __all__ = [
     "OPTIMISE_BETA",
     "STEP_VOLUME_REL",
     "STEP_BBOX_ABS",
+    "VIEW_DP_STEP",
+    "VIEW_ANGLE_STEP",
+    "VIEW_FACET_STEP",
 ]
 
 #: Relative mismatch of the slit coupling equation ``(2 l_s - 2 d_h/tan θ_s) n = (2π-β) R_o``
@@ -155,3 +158,17 @@ STEP_VOLUME_REL = 1e-9
 #: Largest difference (mm) between a STEP solid's bounding box and OD × OD × length: 1 nm, ten
 #: times the 1e-7 mm tolerance a kernel adds to every face's box.
 STEP_BBOX_ABS = 1e-6
+
+#: Step (mm) of the report's 3D-view ``D_p`` sliders (docs/files.md "The 3D view"): the page shows
+#: the pose of a grid value only, 0.01 mm is 0.2 % of the paper's ±2.5 mm stroke (about 0.6° of
+#: bending on the paper's proximal segment), and the ±2.5 mm stroke takes 501 values (≈ 0.1 MB of
+#: transforms per segment in the page).
+VIEW_DP_STEP = 0.01
+
+#: Step (rad) of the 3D view's ``theta_M`` sliders: 1°, 361 values over a full turn.
+VIEW_ANGLE_STEP = 0.017453292519943295
+
+#: Angular step (rad) of the facets of the slit cell the 3D view instances along the backbone:
+#: 6°, 62 columns per turn and ≈ 1,500 triangles per cell (≈ 400k for the paper's 268 cells), a
+#: picture, not a measurement (the shipped meshes are the measured ones).
+VIEW_FACET_STEP = 0.10471975511965978

@@ -173,7 +173,7 @@ def test_every_stage_keeps_to_its_declared_reads_and_writes(built):
     from dataclasses import fields
 
     reads = set().union(*(s.reads for s in build.FINAL_STAGES if s.name == "report"))
-    assert reads == set(build.RESULTS) == {s for st in build.STAGES for s in st.writes}
+    assert reads == set(build.RESULTS) == {s for st in build.STAGES + build.FINAL_STAGES for s in st.writes}
     assert {f.name for f in fields(BuildResult)} - {"robot", "analysis", "parts"} <= set(build.RESULTS)
 
 

@@ -46,6 +46,7 @@ from catr_fab.pipeline.stages import (  # noqa: F401 - re-exported: the stage fu
     BUILD_FRONT,
     IK_LINE,
 )
+from catr_fab.pipeline.view import stage_view, stage_view_cells
 
 __all__ = ["BuildContext", "Stage", "STAGES", "FINAL_STAGES", "RESULTS", "run_build", "workers_of",
            "remove_stale_staging", "staging_prefix"]
@@ -56,7 +57,7 @@ log = logging.getLogger("catr_fab")
 #: Every result key a stage leaves (``BuildResult`` reads them; docs/architecture.md, pipeline).
 RESULTS = ("analyse", "paper", "kinematics", "cut", "job", "tolerance", "stiffness", "optimise", "verification",
            "workspace", "workspace_points", "statics", "ik", "mesh_pictures", "report_parts", "mesh", "step",
-           "inspect")
+           "inspect", "view_cells", "view")
 
 #: The STEP stage's cost with a warm STEP cache (the files are read back); a tube not in the
 #: cache takes seconds.
@@ -78,6 +79,7 @@ STAGES: list[Stage] = [
           cost=1.0),
     Stage("ik", stage_ik, writes=("ik",), cost=0.1),
     Stage("pictures", stage_pictures, writes=("mesh_pictures",), cost=0.05),
+    Stage("view-cells", stage_view_cells, writes=("view_cells",), cost=0.05),
     Stage("report-parts", stage_report_parts, reads=("analyse", "paper", "kinematics", "cut", "verification",
                                                      "workspace", "workspace_points", "statics", "ik",
                                                      "mesh_pictures"),
@@ -91,6 +93,7 @@ STAGES: list[Stage] = [
 FINAL_STAGES: list[Stage] = [
     Stage("limits", stage_limits, reads=("kinematics", "stiffness"), final=True),
     Stage("inspection", stage_inspection, reads=("inspect", "step"), writes=("inspect",), final=True),
+    Stage("view", stage_view, reads=("kinematics", "stiffness", "view_cells"), writes=("view",), final=True),
     Stage("report", stage_report, reads=RESULTS, final=True),
 ]
 

@@ -15,7 +15,7 @@ from catr_fab.design.model import Robot
 from catr_fab.io.atomic import write_text
 from catr_fab.io.jsonio import dumps
 
-__all__ = ["BuildContext", "json_text", "stage_stiffness", "stage_step", "stage_tolerance", "BUILD_SWEEP_SAMPLES", "stage_job", "specimen", "SPECIMEN_SLITS", "stage_pictures", "PICTURE_CHORD", "stage_analyse", "stage_kinematics", "stage_limits", "stage_cut", "stage_verification", "stage_optimise", "stage_ik", "stage_report_parts", "stage_report", "stage_mesh", "stage_inspect", "stage_inspection", "OPTIMISE_FALLBACK_MATERIALS", "BUILD_FRONT", "IK_LINE"]
+__all__ = ["BuildContext", "json_text", "stage_stiffness", "stage_step", "stage_tolerance", "BUILD_SWEEP_SAMPLES", "stage_job", "specimen", "SPECIMEN_SLITS", "stage_pictures", "PICTURE_CHORD", "stage_analyse", "stage_kinematics", "stage_limits", "elastic_model", "stage_cut", "stage_verification", "stage_optimise", "stage_ik", "stage_report_parts", "stage_report", "stage_mesh", "stage_inspect", "stage_inspection", "OPTIMISE_FALLBACK_MATERIALS", "BUILD_FRONT", "IK_LINE"]
 
 log = logging.getLogger("catr_fab")
 
@@ -85,14 +85,10 @@ def stage_limits(ctx: BuildContext) -> list[Path]:
     elastic stroke from the ``stiffness`` stage (docs/stiffness.md §7).  A final stage: the two
     run in different processes.  The model's ``limit`` is ``elastic``, as for ``catr-fab fk``.
     Nothing when the ``kinematics`` stage did not run."""
-    from catr_fab.kinematics.fk import RobotModel
-
     if ctx.results.get("kinematics") is None:
         return []
     data = dict(ctx.results["kinematics"]["file"])
-    segments = (ctx.results.get("stiffness") or {}).get("segments") or []
-    strokes = {seg["name"]: seg["elastic_stroke"] for seg in segments}
-    model = RobotModel.from_dict(data["model"]).with_elastic(strokes, "elastic")
+    model, strokes = elastic_model(ctx.results)
     data["model"] = model.to_dict()
     data["conventions"] = {**data["conventions"], "elastic_stroke": (
         "Dp_elastic = [pull, push] per segment: the D_p at which the FE peak strain of one of its tubes reaches "
@@ -102,6 +98,17 @@ def stage_limits(ctx: BuildContext) -> list[Path]:
     path = ctx.out / "kinematics.json"
     write_text(path, json_text(data), durable=False)
     return [path]
+
+
+def elastic_model(results: dict):
+    """``(model, strokes)``: the ``kinematics`` stage's model with each segment's elastic stroke from
+    the ``stiffness`` stage (``{segment name: elastic_stroke or None}``), under the limit
+    ``elastic`` as for ``catr-fab fk`` (docs/stiffness.md §7)."""
+    from catr_fab.kinematics.fk import RobotModel
+
+    segments = (results.get("stiffness") or {}).get("segments") or []
+    strokes = {seg["name"]: seg["elastic_stroke"] for seg in segments}
+    return RobotModel.from_dict(results["kinematics"]["file"]["model"]).with_elastic(strokes, "elastic"), strokes
 
 
 def _kinematics_figure_data(robot: Robot, model, analysis) -> dict:
@@ -426,7 +433,7 @@ def stage_ik(ctx: BuildContext) -> list[Path]:
 
 
 #: Report parts drawn at the end, from stages that may run in other processes (cheap: tables and inline SVG).
-LATE_PARTS = ("mesh", "optimise", "job", "tolerance", "stiffness")
+LATE_PARTS = ("mesh", "optimise", "job", "tolerance", "stiffness", "view")
 
 
 def stage_report_parts(ctx: BuildContext) -> list[Path]:

@@ -3,7 +3,8 @@
 ``render_report(result)`` returns the HTML text of a :class:`~catr_fab.report.result.BuildResult`;
 it never writes a file and computes nothing the build did not (no workspace, Table IV or mesh is
 re-run here): it arranges the build's numbers and draws them.  A section whose stage did not run
-says so.  Figures are inline SVG; there is no network access and no script.
+says so.  Figures are inline SVG; the one script is the 3D view (:mod:`catr_fab.report.view`),
+inlined with its vendored library, and the page's Content-Security-Policy forbids every fetch.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from catr_fab.check import LEVELS
 from catr_fab.design.model import Robot
 from catr_fab.validation.paper import MEASURED_THETA_MAX_DEG, TABLE2_THETA_MAX_DEG, TABLE3
 from catr_fab.report import figures
+from catr_fab.report.view import CSP, view_context
 
 if TYPE_CHECKING:
     from catr_fab.report.result import BuildResult
@@ -237,6 +239,7 @@ PARTS = {
     "ik": lambda r: _ik_context(r.ik),
     "mesh_views": lambda r: _mesh_views(r.mesh_pictures),
     "mesh": lambda r: _mesh_context(r.inspect, (r.parts or {}).get("mesh_views")),
+    "view": lambda r: view_context(r.view, r.robot),
 }
 
 
@@ -263,6 +266,7 @@ def report_context(result: "BuildResult") -> dict:
     counts = {lvl: sum(c["level"] == lvl for c in checks) for lvl in LEVELS}
     return {
         "version": __version__,
+        "csp": CSP,
         "design": result.robot.name,
         "tubes": _tube_rows(result.robot),
         "segments": result.analysis["segments"],
