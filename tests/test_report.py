@@ -6,13 +6,14 @@ absent they are skipped with the reason shown in pytest's summary (``-rs``).
 
 from __future__ import annotations
 
+import html
 import html.parser
 import math
 import re
-import shutil
-import subprocess
 
 import pytest
+
+from browser import chromium, console_lines, needs_chromium
 
 from catr_fab.validation.analyse import analyse, table3_residuals
 from catr_fab.io.design_toml import load_design
@@ -20,7 +21,6 @@ from catr_fab.validation.paper import TABLE3, TUBES_OD_ID_MM
 from catr_fab.report.result import BuildResult
 from catr_fab.report.render import render_report
 
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 REQUIRED_SECTIONS = ("summary", "parameters", "derived", "checks", "paper", "bending", "pattern", "mesh",
                      "optimiser", "verification", "workspace", "ik", "statics")
 
@@ -56,9 +56,12 @@ def test_report_has_every_section_and_is_self_contained(report_html):
     p.feed(report_html)
     for sec in REQUIRED_SECTIONS:
         assert sec in p.ids, f"section {sec!r} missing"
-    # self-contained: no external resource of any kind, no script
+    # self-contained: no external resource of any kind; the scripts are the 3D view's, inline
+    # (its import map, its data and its module), under a policy that forbids every fetch
     assert p.srcs == []
-    assert "script" not in p.tags
+    assert p.tags.count("script") == 3
+    csp = re.search(r'<meta http-equiv="Content-Security-Policy" content="([^"]+)">', report_html)
+    assert csp and html.unescape(csp.group(1)).startswith("default-src 'none';")
     assert report_html.count("<svg") >= 2
 
 
@@ -97,40 +100,29 @@ def test_report_states_the_angles_beside_the_paper(robot, report_html):
     assert "170°" in report_html and "173°" in report_html
 
 
-def _chromium(args, tmp_path):
-    cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-           "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic",
-           f"--user-data-dir={tmp_path / 'profile'}", "--enable-logging=stderr", "--v=0", *args]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-
-
-def _console_errors(stderr: str) -> list[str]:
-    return [line for line in stderr.splitlines() if ":CONSOLE" in line]
-
-
-@pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium not installed (apt-get install chromium; .ci/run does)")
+@needs_chromium
 def test_every_cut_svg_opens_in_chromium_without_console_errors(paper_build, tmp_path):
     out, _ = paper_build
     svgs = sorted(out.glob("*.svg"))
     assert len(svgs) == 4
     for svg in svgs:
-        res = _chromium(["--dump-dom", svg.as_uri()], tmp_path)
+        res = chromium(["--dump-dom", svg.as_uri()], tmp_path)
         assert res.returncode == 0, res.stderr[-1000:]
-        assert _console_errors(res.stderr) == [], svg.name
+        assert console_lines(res.stderr) == [], svg.name
         assert 'id="CUT"' in res.stdout and "<path" in res.stdout, svg.name
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium not installed (apt-get install chromium; .ci/run does)")
+@needs_chromium
 def test_report_opens_in_chromium_without_console_errors(report_html, tmp_path):
     page = tmp_path / "report.html"
     page.write_text(report_html, "utf-8")
     shot = tmp_path / "report.png"
-    res = _chromium(["--window-size=1200,2000", f"--screenshot={shot}", page.as_uri()], tmp_path)
+    res = chromium(["--window-size=1200,2000", f"--screenshot={shot}", page.as_uri()], tmp_path)
     assert shot.exists() and shot.stat().st_size > 10_000, res.stderr[-2000:]
-    assert _console_errors(res.stderr) == []
-    dom = _chromium(["--dump-dom", page.as_uri()], tmp_path)
+    assert console_lines(res.stderr) == []
+    dom = chromium(["--dump-dom", page.as_uri()], tmp_path)
     assert dom.returncode == 0
-    assert _console_errors(dom.stderr) == []
+    assert console_lines(dom.stderr) == []
     for sec in REQUIRED_SECTIONS:
         assert re.search(rf'id="{sec}"', dom.stdout), f"section {sec} not in the rendered DOM"
     # the figures survived parsing as SVG elements

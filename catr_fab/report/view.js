@@ -173,6 +173,8 @@ function resize() {
   const w = canvas.clientWidth, h = canvas.clientHeight;
   if (w === 0 || h === 0) return;
   renderer.setSize(w, h, false);
+  const r = canvas.getBoundingClientRect();   // where the canvas is on the page (tests read it)
+  canvas.dataset.rect = [r.left + scrollX, r.top + scrollY, r.width, r.height].map(Math.round).join(",");
   camera.aspect = w / h;
   camera.updateProjectionMatrix();
   render();

@@ -121,6 +121,5 @@ def view_context(view, robot: Robot) -> dict | None:
             "columns": list(tables["columns"]), "start_row": list(tables["start_row"]),
             "start_tip": list(tables["start_tip"]), "angle_step_deg": tables["angle_step_deg"],
             "Dp_step": tables["Dp_step"], "sliders": [_slider(t) for t in tables["segments"]],
-            "triangles": sum(len(f) * tables["segments"][j]["N"][w]
-                             for j, seg in enumerate(robot.segments) for w in ("outer", "inner")
-                             for f in [cells[f"{seg.name}-{w}"][1]])}
+            "triangles": sum(len(cells[f"{t['name']}-{w}"][1]) * t["N"][w]
+                             for t in tables["segments"] for w in ("outer", "inner"))}
