@@ -38,4 +38,7 @@ def test_a_forked_stage_can_sweep_after_the_parent_swept(tmp_path):
         proc.communicate()
         raise AssertionError("the build hung in a forked stage after a sweep in the parent")
     assert proc.returncode == 0, err[-2000:]
-    assert out.strip().splitlines()[-1] == str(sorted(["analyse", "job", "tolerance", "limits", "inspection", "report"]))
+    from catr_fab.pipeline import FINAL_STAGES
+
+    final = [s.name for s in FINAL_STAGES]   # they run whatever the stages before them
+    assert out.strip().splitlines()[-1] == str(sorted(["analyse", "job", "tolerance", *final]))
