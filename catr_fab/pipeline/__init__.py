@@ -48,6 +48,7 @@ from catr_fab.pipeline.stages import (  # noqa: F401 - re-exported: the stage fu
     BUILD_FRONT,
     IK_LINE,
 )
+from catr_fab.pipeline.view import stage_view, stage_view_cells
 
 __all__ = ["BuildContext", "Stage", "STAGES", "FINAL_STAGES", "RESULTS", "run_build", "workers_of",
            "remove_stale_staging", "staging_prefix"]
@@ -58,7 +59,7 @@ log = logging.getLogger("catr_fab")
 #: Every result key a stage leaves (``BuildResult`` reads them; docs/architecture.md, pipeline).
 RESULTS = ("analyse", "paper", "kinematics", "cut", "job", "tolerance", "stiffness", "optimise", "verification",
            "workspace", "workspace_points", "statics", "ik", "mesh_pictures", "report_parts", "mesh", "step",
-           "inspect")
+           "inspect", "view_cells", "view")
 
 #: The STEP stage's cost with a warm STEP cache (the files are read back); a tube not in the
 #: cache takes seconds.
@@ -81,6 +82,7 @@ STAGES: list[Stage] = [
           cost=0.45),
     Stage("ik", stage_ik, writes=("ik",), cost=0.25),
     Stage("pictures", stage_pictures, writes=("mesh_pictures",), cost=0.1),
+    Stage("view-cells", stage_view_cells, writes=("view_cells",), cost=0.2),
     Stage("report-parts", stage_report_parts, reads=("analyse", "paper", "kinematics", "cut", "verification",
                                                      "workspace", "workspace_points", "statics", "ik",
                                                      "mesh_pictures"),
@@ -95,6 +97,7 @@ FINAL_STAGES: list[Stage] = [
     Stage("limits", stage_limits, reads=("kinematics", "stiffness"), final=True),
     Stage("inspection", stage_inspection, reads=("inspect", "step"), writes=("inspect",), final=True),
     Stage("shop", stage_shop, reads=("job",), final=True),
+    Stage("view", stage_view, reads=("kinematics", "stiffness", "view_cells"), writes=("view",), final=True),
     Stage("report", stage_report, reads=RESULTS, final=True),
 ]
 

@@ -40,4 +40,5 @@ def test_a_forked_stage_can_sweep_after_the_parent_swept(tmp_path):
     assert proc.returncode == 0, err[-2000:]
     from catr_fab.pipeline import FINAL_STAGES
 
-    assert out.strip().splitlines()[-1] == str(sorted(["analyse", "job", "tolerance", *(s.name for s in FINAL_STAGES)]))
+    final = [s.name for s in FINAL_STAGES]   # they run whatever the stages before them
+    assert out.strip().splitlines()[-1] == str(sorted(["analyse", "job", "tolerance", *final]))
