@@ -1,4 +1,4 @@
-"""The cut sheets' notes (issue 23): printed, and clear of the pattern.
+"""The cut sheets' notes (docs/files.md, laser files): printed, and clear of the pattern.
 
 The ``ANNOTATION`` layer of every paper tube's DXF, read back with ezdxf, is plotted (a print
 shows it), and no text meets a slit: every ``TEXT``/``MTEXT`` box lies outside every ``CUT``
@@ -79,6 +79,9 @@ def test_notes_go_under_a_sheet_without_room():
     assert [t for *_xyh, t in notes] == phrases
     assert all(y < 0 and h == annotation.HEIGHT for _x, y, h, _t in notes)
     assert annotation.below(notes) > 0
+    # wider than the 3 mm sheet: the page grows to the longest note's width bound
+    widest = max(x + len(t) * h / annotation.CAP_EM for x, _y, h, t in notes)
+    assert widest > 3.0 and annotation.right(notes, 3.0) == widest
     roomy = annotation.layout(phrases, width=40.0, height=4.0, pattern=(20.0, 38.0))
-    assert annotation.below(roomy) == 0.0
+    assert annotation.below(roomy) == 0.0 and annotation.right(roomy, 40.0) == 40.0
     assert all(x + len(t) * h / 0.7 <= 20.0 - annotation.CLEAR and 0 < y < 4.0 for x, y, h, t in roomy)

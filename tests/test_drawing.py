@@ -95,9 +95,11 @@ def test_every_dimension_is_the_designs(drawings, paper_robot):
 
 
 def test_the_same_design_gives_the_same_bytes_and_another_another_revision(drawings, tmp_path, single_robot,
-                                                                           paper_robot):
+                                                                           paper_robot, monkeypatch):
     again = tmp_path / "again"
+    monkeypatch.setenv("CATR_FAB_CACHE", str(tmp_path / "empty-cache"))   # drawn afresh, not read back
     assert main(["drawing", "-o", str(again), "--quantity", "3"]) == 0
+    assert any((tmp_path / "empty-cache" / "figures").rglob("*"))
     for pdf in drawings.glob("*.pdf"):
         data = pdf.read_bytes()
         assert data == (again / pdf.name).read_bytes()
@@ -109,6 +111,9 @@ def test_the_same_design_gives_the_same_bytes_and_another_another_revision(drawi
 @pytest.mark.parametrize("args, needle", [
     (["--quantity", "0"], "--quantity = 0: must be a whole number of parts, at least 1"),
     (["--tolerances", "/nonexistent/tol.toml"], "tol.toml"),
+    (["--kerf", "-1"], "kerf = -1.0 mm: must be a non-negative finite width"),
+    (["--kerf", "nan"], "kerf = nan mm: must be a non-negative finite width"),
+    (["--mode", "centreline", "--kerf", "0.3"], "centreline mode needs kerf = d_s"),
 ])
 def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, args, needle):
     out = tmp_path / "out"

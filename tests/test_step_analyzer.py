@@ -1,10 +1,10 @@
-"""OCC's boolean pre-check (``BOPAlgo_ArgumentAnalyzer``) of the STEP solids, read back (issue 23).
+"""OCC's boolean pre-check (``BOPAlgo_ArgumentAnalyzer``) of the STEP solids, read back (docs/step.md "Pcurves").
 
 A CAD program runs the analyser before a boolean (FreeCAD's ``Shape.check(True)``).  Here every
 tube file of a small design is read back with OCP's ``STEPControl_Reader`` and the analyser,
 called as a CAD program calls it on the whole solid, finds no fault: no curve off its surface,
 no small edge, no C0 geometry, no self-interference.  The same file with its pcurves taken out
-(what the writer wrote before issue 23: 3D curves alone, the reader projecting the rest) is
+(what the writer wrote before it carried pcurves: 3D curves alone, the reader projecting the rest) is
 faulted, so the check sees the defect it is there for.  The paper design's files are checked in
 ``tests/test_step.py`` (``test_paper_design_files_read_back``).
 """
@@ -72,7 +72,7 @@ def test_read_back_tubes_have_no_analyser_fault(small_files):
 
 def test_projected_pcurves_are_faulted(small_files, tmp_path):
     """A reader that projects the 3D curves itself builds pcurves off them by more than the
-    tolerance: the analyser faults those edges (the files before issue 23)."""
+    tolerance: the analyser faults those edges (the files before they carried pcurves)."""
     _robot, files, _summary = small_files
     for path in files:
         bare = tmp_path / path.name

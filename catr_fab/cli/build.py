@@ -77,7 +77,7 @@ def register(sub) -> None:
                          "fabrication grade; the inspection compares them with the design faceted the same way)")
     sp.add_argument("--step", action="store_true",
                     help="also write the exact STEP solids <segment>-<tube>.step and assembly.step (as `catr-fab step` "
-                         "does; checked in inspection.json; adds 54 MB on the paper design; an unchanged tube is read from "
+                         "does; checked in inspection.json; adds 60 MB on the paper design; an unchanged tube is read from "
                          "the STEP cache, a new one takes seconds)")
     sp.add_argument("--step-axis", choices=("z", "y"), default="z",
                     help="with --step: the tube axis of the STEP files, z (default) or y (as `catr-fab step --axis`)")

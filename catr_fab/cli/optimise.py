@@ -48,15 +48,16 @@ def cmd_optimise(args) -> int:
             f"{c['theta_pull_deg']:.1f}° (D_p {c['Dp_pull']:+.3f} mm), f1 {c['f1']:.4g} mm, "
             f"f2 {c['f2']:.4g} mm⁻⁴, strain {c['strain_outer']:.3%}/{c['strain_inner']:.3%}\n")
         fl = s.get("fe_loop")
-        if fl and fl["elastic_stroke"]:
-            fs = fl["fe_strain_at_locks"]
+        if fl:
+            fs, es = fl["fe_strain_at_locks"], fl["elastic_stroke"]
+            stroke = "" if not es else (
+                f"; elastic stroke |D_p| ≤ {es['push']['Dp']:.3f} mm ("
+                + ("the locks come first" if es["push"]["lock_first"] and es["pull"]["lock_first"]
+                   else "yields before a lock") + ")")
             sys.stdout.write(
                 f"  FE strain loop: {fl['iterations']} FE solve(s), final k {fl['k'][0]:.3g} (outer) / "
                 f"{fl['k'][1]:.3g} (inner); FE peak at the push lock {fs['push'][0]:.3%}/{fs['push'][1]:.3%}, "
-                f"pull lock {fs['pull'][0]:.3%}/{fs['pull'][1]:.3%}; elastic stroke |D_p| ≤ "
-                f"{fl['elastic_stroke']['push']['Dp']:.3f} mm ("
-                + ("the locks come first" if fl["elastic_stroke"]["push"]["lock_first"]
-                   and fl["elastic_stroke"]["pull"]["lock_first"] else "yields before a lock") + ")\n")
+                f"pull lock {fs['pull'][0]:.3%}/{fs['pull'][1]:.3%}{stroke}\n")
         for note in s["notes"]:
             sys.stdout.write(f"  note: {note}\n")
     for note in summary["notes"]:

@@ -16,7 +16,7 @@ of :data:`MIN_HEIGHT` puts the notes under the sheet (``Y < 0``), outside the tu
 
 from __future__ import annotations
 
-__all__ = ["CAP_EM", "CLEAR", "HEIGHT", "LINE_PITCH", "MIN_HEIGHT", "below", "layout"]
+__all__ = ["CAP_EM", "CLEAR", "HEIGHT", "LINE_PITCH", "MIN_HEIGHT", "below", "layout", "right"]
 
 #: Largest text height, mm (DXF cap height; SVG font size).
 HEIGHT = 0.5
@@ -72,3 +72,9 @@ def below(texts) -> float:
     """How far (file units) the notes ``[(X, Y, h, text)]`` reach under ``Y = 0`` (a descender
     is taken as half a height): 0 when they lie on the sheet."""
     return max([0.0] + [0.5 * h - y for _x, y, h, _t in texts])
+
+
+def right(texts, width: float) -> float:
+    """The page width (file units) that holds the sheet ``width`` and the notes
+    ``[(X, Y, h, text)]``, each at most ``len(text) · h / CAP_EM`` wide (the bound used above)."""
+    return max([float(width)] + [x + len(t) * h / CAP_EM for x, _y, h, t in texts])

@@ -17,7 +17,7 @@ from catr_fab.fabrication import annotation, arcs
 from catr_fab.fabrication.pattern import (PatternError, flatten, slit_centreline, slit_contour,
                                           tube_subject, tube_total_length, wave)
 
-__all__ = ["SheetPath", "CutSheet", "LAYERS", "cut_sheet"]
+__all__ = ["SheetPath", "CutSheet", "LAYERS", "kerf_for", "cut_sheet"]
 
 
 @dataclass(frozen=True)
@@ -66,6 +66,27 @@ def _path_length(points: np.ndarray, bulges: np.ndarray, closed: bool) -> float:
     return float(np.sum(arcs.path_lengths(P, nxt, B)))
 
 
+def kerf_for(segment: Segment, which: str, mode: str = "outline", kerf: float | None = None) -> float:
+    """The kerf (mm) a sheet of ``mode`` is made for: ``kerf`` checked, or its default (outline:
+    0, the removed region itself; centreline: ``d_s``).  Raises :class:`PatternError` for an
+    unknown mode, a negative or non-finite kerf, or a centreline kerf off ``d_s`` by more than
+    ``tolerances.KERF_MATCH``."""
+    s = segment.tube(which).slits
+    if mode not in ("outline", "centreline"):
+        raise PatternError(f"mode = {mode!r}: must be 'outline' or 'centreline'")
+    if kerf is not None and not (kerf >= 0 and math.isfinite(kerf)):
+        raise PatternError(f"kerf = {kerf!r} mm: must be a non-negative finite width")
+    if mode == "outline":
+        return 0.0 if kerf is None else float(kerf)
+    kerf_used = s.d_s if kerf is None else float(kerf)
+    if abs(kerf_used - s.d_s) > tolerances.KERF_MATCH:
+        raise PatternError(
+            f"{segment.name}.{which}: centreline mode needs kerf = d_s = {s.d_s:g} mm within "
+            f"{tolerances.KERF_MATCH:g} mm, got kerf = {kerf_used:g} mm (every one of the "
+            f"{s.N} slits would be {kerf_used - s.d_s:+.4g} mm off width)")
+    return kerf_used
+
+
 def cut_sheet(segment: Segment, which: str, mode: str = "outline", kerf: float | None = None,
               rotary: bool = False, chord: float = tolerances.ROTARY_CHORD, marks: bool = True,
               annotate: bool = True) -> CutSheet:
@@ -100,19 +121,7 @@ def cut_sheet(segment: Segment, which: str, mode: str = "outline", kerf: float |
     L = segment.length
     name = f"{segment.name}-{which}"
     subject = f"{segment.name}.{which}"
-    if mode not in ("outline", "centreline"):
-        raise PatternError(f"mode = {mode!r}: must be 'outline' or 'centreline'")
-    if kerf is not None and not (kerf >= 0 and math.isfinite(kerf)):
-        raise PatternError(f"kerf = {kerf!r} mm: must be a non-negative finite width")
-    if mode == "centreline":
-        kerf_used = s.d_s if kerf is None else float(kerf)
-        if abs(kerf_used - s.d_s) > tolerances.KERF_MATCH:
-            raise PatternError(
-                f"{subject}: centreline mode needs kerf = d_s = {s.d_s:g} mm within "
-                f"{tolerances.KERF_MATCH:g} mm, got kerf = {kerf_used:g} mm (every one of the "
-                f"{s.N} slits would be {kerf_used - s.d_s:+.4g} mm off width)")
-    else:
-        kerf_used = 0.0 if kerf is None else float(kerf)
+    kerf_used = kerf_for(segment, which, mode, kerf)
     try:
         P0 = slit_centreline(tube, L, 0)
         C0 = slit_contour(tube, L, 0, kerf_used) if mode == "outline" else None

@@ -47,7 +47,7 @@ def dxf_document(sheet: CutSheet):
     doc.header["$LUNITS"] = 2
     # Notes set under the sheet (an end too short for them) widen the extents downwards.
     doc.header["$EXTMIN"] = (0.0, -annotation.below(sheet.texts), 0.0)
-    doc.header["$EXTMAX"] = (float(sheet.width), float(sheet.height), 0.0)
+    doc.header["$EXTMAX"] = (annotation.right(sheet.texts, sheet.width), float(sheet.height), 0.0)
     for name, (color, plot) in LAYER_STYLE.items():
         layer = doc.layers.add(name, color=color)
         layer.dxf.lineweight = 0

@@ -67,12 +67,13 @@ def svg_text(sheet: CutSheet) -> str:
     # Notes set under the sheet (an end too short for them, catr_fab.fabrication.annotation)
     # widen the page downwards; the sheet keeps its place.
     page = H + annotation.below(sheet.texts)
+    page_w = annotation.right(sheet.texts, W)      # and sideways, when they are wider than the sheet
     unit = "mm" if sheet.y_unit == "mm" else "mm (Y in rotary degrees)"
     out = [
         '<?xml version="1.0" encoding="UTF-8" standalone="no"?>',
         (f'<svg xmlns="http://www.w3.org/2000/svg" '
          f'xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape" version="1.1" '
-         f'width="{_f(W)}mm" height="{_f(page)}mm" viewBox="0 0 {_f(W)} {_f(page)}">'),
+         f'width="{_f(page_w)}mm" height="{_f(page)}mm" viewBox="0 0 {_f(page_w)} {_f(page)}">'),
         f"<title>{escape(sheet.name)} unrolled cut pattern</title>",
         (f"<desc>catr_fab cut sheet, units {unit}. X = axial from the base end, Y = arc length on the "
          "outer surface (up), seam Y = 0 on the tube's own spine centreline. Layers CUT (cut), "

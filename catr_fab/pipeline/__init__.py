@@ -73,7 +73,7 @@ STAGES: list[Stage] = [
     Stage("kinematics", stage_kinematics, reads=("analyse",), writes=("kinematics",), cost=0.01),
     Stage("cut", stage_cut, writes=("cut",), cost=1.1),
     Stage("job", stage_job, writes=("job",), cost=0.3),
-    Stage("drawing", stage_drawing, cost=0.4),
+    Stage("drawing", stage_drawing, cost=0.12),
     Stage("tolerance", stage_tolerance, writes=("tolerance",), cost=0.4),
     # cold: the four tubes of the paper design, 16 CPU seconds (benchmarks/README.md, "Finite elements")
     Stage("stiffness", stage_stiffness, writes=("stiffness",), cost=0.3, cold_cost=16.0),
@@ -82,7 +82,7 @@ STAGES: list[Stage] = [
           cost=0.45),
     Stage("ik", stage_ik, writes=("ik",), cost=0.25),
     Stage("pictures", stage_pictures, writes=("mesh_pictures",), cost=0.1),
-    Stage("view-cells", stage_view_cells, writes=("view_cells",), cost=0.2),
+    Stage("view-cells", stage_view_cells, writes=("view_cells",), cost=0.08),
     Stage("report-parts", stage_report_parts, reads=("analyse", "paper", "kinematics", "cut", "verification",
                                                      "workspace", "workspace_points", "statics", "ik",
                                                      "mesh_pictures"),

@@ -20,8 +20,8 @@ from catr_fab.io.atomic import write_bytes
 
 __all__ = ["revision", "drawing_data", "write_drawings", "DETAIL_CHORD", "PATTERN_CHORD"]
 
-#: Chord (mm) the slit arcs are flattened to: 0.1 µm in the slit detail (0.004 mm on paper at
-#: 40:1), 2 µm in the whole-tube view (0.01 mm on paper at 5:1).
+#: Chord (mm) the slit arcs are flattened to: 0.1 µm in the slit detail (0.005 mm on paper at
+#: 50:1), 2 µm in the whole-tube view (0.01 mm on paper at 5:1).
 DETAIL_CHORD = 1e-4
 PATTERN_CHORD = 2e-3
 
@@ -51,10 +51,12 @@ def drawing_data(robot: Robot, segment, which: str, tolerance=None, quantity: in
                  mode: str = "outline", kerf: float | None = None) -> dict:
     """Everything the drawing of one tube shows, as plain data (docs/drawing.md §2)."""
     from catr_fab.fabrication.pattern import slit_centreline, slit_region, tube_total_length, wave
+    from catr_fab.fabrication.sheet import kerf_for
     from catr_fab.io.sweep_toml import load_tolerances
     from catr_fab.physics.fe.summary import tube_name
 
     spec = load_tolerances(None) if tolerance is None else tolerance
+    kerf_for(segment, which, mode, kerf)             # the cut stage's rule: a bad kerf is refused here too
     tube = segment.tube(which)
     s = tube.slits
     L = float(segment.length)

@@ -1,7 +1,7 @@
 """The report's figures, kept by what they are drawn from (docs/architecture.md, "Caches").
 
-matplotlib draws the report's ten figures in about as many CPU seconds as the rest of a
-rebuild takes, and a rebuild of an unchanged design draws the same figures from the same data.
+matplotlib draws the report's eleven figures and the four shop drawings in about as many CPU
+seconds as the rest of a rebuild takes, and a rebuild of an unchanged design draws the same figures from the same data.
 :func:`cached` keeps each figure's SVG (or PNG) in ``$CATR_FAB_CACHE/figures``
 (:func:`catr_fab.io.cache.cache_dir`) under the sha256 of
 

@@ -278,7 +278,7 @@ def _notes(ax, d: dict, box) -> None:
             band = f"±{mm(t['width'])} mm"
         extra = {"normal": " (3σ)", "uniform": " (uniform)", "triangular": " (triangular)"}.get(t["dist"], "")
         lines.append(f"  {names[t['parameter']]}: {band}{extra}" + (f", bias {t['bias']:+g}" if t["bias"] else ""))
-    lines.append(f"  kerf the cut files assume: {mm(d['kerf_nominal'])} mm nominal")
+    lines.append(f"  nominal kerf of the tolerance file (the laser's expected kerf): {mm(d['kerf_nominal'])} mm")
     cut = d["cut"]
     comp = ("the DXF holds the removed regions themselves: compensate the kerf at the machine"
             if cut["mode"] == "outline" and not cut["kerf"] else

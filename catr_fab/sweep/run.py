@@ -359,7 +359,8 @@ def _fe_summary(result: SweepResult) -> dict:
     return {"level": fe.level,
             "method": "k = FE peak strain per curvature / uniform fibre distance, solved at the nominal cut and at "
                       "+-h (the tolerance half-width) in each varied parameter; k(sample) = k0 + sum(slope * "
-                      "deviate); error estimate = 1/2 sum(|curvature| * deviate^2) (docs/sweep.md §7)",
+                      "deviate); error estimate = 3 sigma (the plane's residual standard deviation) + 1/2 sum(|curvature| * "
+                      "deviate^2) (docs/sweep.md §7)",
             "tubes": fe.as_dict(), "max_relative_error_estimate": worst}
 
 
