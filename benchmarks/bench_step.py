@@ -82,7 +82,7 @@ def read_back(out: Path, summary: dict) -> None:
     import gmsh
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from catr_fab.io.step import read_step
+    from catr_fab.io.step_read import read_step
     from catr_fab.mesh.brep_check import shape_volume, topology_counts
 
     gmsh.initialize(interruptible=False)

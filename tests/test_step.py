@@ -21,6 +21,7 @@ from catr_fab.cli import main
 from catr_fab.errors import GeometryError
 from catr_fab.fabrication import pattern
 from catr_fab.io import step
+from catr_fab.io.step_read import read_step
 from catr_fab.pipeline import step_files
 from catr_fab.io.design_toml import load_design
 from catr_fab.mesh import brep
@@ -363,7 +364,7 @@ def test_part_file_read_back(small_build, gmsh_session):
         t = next(t for t in summary["tubes"] if t["name"] == name)
         H = tube.base_length + seg.length + tube.tip_length
         # OCP's reader: one valid solid of genus 1 + N, the same volume and box.
-        shape = step.read_step(out / t["file"])
+        shape = read_step(out / t["file"])
         c = check_shape(shape, R_o=tube.R_o, length=H, N=tube.slits.N, volume_analytic=t["volume_analytic"],
                         volume_rel=READ_BACK_REL)
         assert c["passed"] is True, c
@@ -395,7 +396,7 @@ def test_along_y_the_box_is_od_by_length_by_od(small_design, small_build, tmp_pa
     for seg, which, tube in robot.tubes():
         name = f"{seg.name}-{which}"
         H = tube.base_length + seg.length + tube.tip_length
-        shape = step.read_step(tmp_path / f"{name}.step")
+        shape = read_step(tmp_path / f"{name}.step")
         assert topology_counts(shape)["solids"] == 1
         x0, y0, z0, x1, y1, z1 = _box(shape)
         assert (y0, y1) == (pytest.approx(0.0, abs=1e-6), pytest.approx(H, abs=1e-6))
@@ -407,7 +408,7 @@ def test_along_y_the_box_is_od_by_length_by_od(small_design, small_build, tmp_pa
         assert box[1] == pytest.approx(0.0, abs=1e-5) and box[4] == pytest.approx(H, abs=1e-5)
         # gmsh's box is OCC's quick one, loose across curved faces by up to 0.1 %: OD, not exactly
         assert box[3] - box[0] == pytest.approx(tube.od, rel=2e-3) and box[5] - box[2] == pytest.approx(tube.od, rel=2e-3)
-    asm = step.read_step(tmp_path / "assembly.step")
+    asm = read_step(tmp_path / "assembly.step")
     x0, y0, z0, x1, y1, z1 = _box(asm)
     assert y1 - y0 > max(x1 - x0, z1 - z0)          # the assembly runs along y too
 
@@ -425,7 +426,7 @@ def test_write_step_small_design(small_build, gmsh_session):
         assert t["passed"] is True, t
     place = assembly_placement(robot)
     # The assembly: OCP finds one solid per tube, their volumes add up; gmsh names each.
-    shape = step.read_step(out / "assembly.step")
+    shape = read_step(out / "assembly.step")
     topo = topology_counts(shape)
     assert topo["solids"] == len(names)
     total = sum(t["volume_analytic"] for t in summary["tubes"])
@@ -477,7 +478,7 @@ def test_paper_design_files_read_back(paper_robot, tmp_path, gmsh_session):
         assert t["passed"] is True, t
         (_name, volume, _box), = gmsh_volumes(gmsh_session, path)
         assert volume == pytest.approx(t["volume_analytic"], rel=READ_BACK_REL)
-        shape = step.read_step(path)
+        shape = read_step(path)
         assert topology_counts(shape)["genus"] == 1 + t["details"]["N"]
         # OCC's boolean pre-check of what a CAD program reads (tests/test_step_analyzer.py).
         bop = analyse(shape)

@@ -18,6 +18,7 @@ import pytest
 from test_step import SMALL
 
 from catr_fab.io import step
+from catr_fab.io.step_read import read_step
 from catr_fab.io.design_toml import loads_design
 from catr_fab.mesh.brep import tube_solid
 from catr_fab.mesh.brep_analyzer import MODES, analyse
@@ -55,7 +56,7 @@ def _without_pcurves(text: str) -> str:
 def test_read_back_tubes_have_no_analyser_fault(small_files):
     robot, files, summary = small_files
     for path, row in zip(files, summary["tubes"]):
-        shape = step.read_step(path)
+        shape = read_step(path)
         found = _analyser_faults(shape, CurveOnSurfaceMode=True, SmallEdgeMode=True, ContinuityMode=True,
                                  SelfInterMode=True)
         assert found == [], (path.name, found[:5])
@@ -77,7 +78,7 @@ def test_projected_pcurves_are_faulted(small_files, tmp_path):
     for path in files:
         bare = tmp_path / path.name
         bare.write_text(_without_pcurves(path.read_text("ascii")), "ascii")
-        shape = step.read_step(bare)
+        shape = read_step(bare)
         found = _analyser_faults(shape, CurveOnSurfaceMode=True)
         assert found and {s for s, _ in found} == {"BOPAlgo_InvalidCurveOnSurface"}
         a = analyse(shape)
@@ -95,7 +96,7 @@ def test_face_that_cannot_be_rebuilt_is_faulted(small_files):
     from OCP.TopoDS import TopoDS, TopoDS_Face
 
     _robot, files, _summary = small_files
-    shape = step.read_step(files[0])
+    shape = read_step(files[0])
     ex = TopExp_Explorer(shape, TopAbs_FACE)
     while ex.More():
         face = TopoDS.Face(ex.Current())

@@ -26,7 +26,8 @@ machine:
   file adds a root product and places each part with ``NEXT_ASSEMBLY_USAGE_OCCURRENCE`` and an
   ``ITEM_DEFINED_TRANSFORMATION``.
 
-Reading back: :func:`read_step` (OCP ``STEPControl_Reader``); tests also read every file with gmsh.
+Reading back: :func:`catr_fab.io.step_read.read_step` (OCP ``STEPControl_Reader``); tests also read
+every file with gmsh.
 Writing a design's files (workers, checks, the cache): :mod:`catr_fab.pipeline.step_files`.
 """
 
@@ -36,7 +37,6 @@ import itertools
 import os
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 from catr_fab.io.step_pcurves import PCurves
 from catr_fab.io.step_replay import cell_rule
@@ -52,7 +52,6 @@ __all__ = [
     "brep_block",
     "part_chunks",
     "part_step",
-    "read_step",
     "step_real",
 ]
 
@@ -584,18 +583,3 @@ def assembly_chunks(name: str, parts: list[tuple[BrepBlock, float]], file_name: 
     return [_header(file_name, f"assembly {name}", system), "\n".join(s.lines) + "\n",
             *(b.text for b, _ in parts), _FOOTER]
 
-
-def read_step(path: str | Path):
-    """Read a STEP file with OCP's ``STEPControl_Reader``; returns one ``TopoDS_Shape`` (mm).
-
-    Raises ``ValueError`` when the reader rejects the file or transfers nothing.
-    """
-    from OCP.IFSelect import IFSelect_RetDone
-    from OCP.STEPControl import STEPControl_Reader
-
-    reader = STEPControl_Reader()
-    if reader.ReadFile(str(path)) != IFSelect_RetDone:
-        raise ValueError(f"STEP file {str(path)!r}: OCP's reader rejected it")
-    if reader.TransferRoots() == 0:
-        raise ValueError(f"STEP file {str(path)!r}: no shape transferred")
-    return reader.OneShape()

@@ -55,21 +55,20 @@ class PCurves:
         self.ids: dict = {}
         self.fits: dict = {}
 
-    def _point(self, p) -> int:
+    def _pair(self, table: dict, entity: str, v) -> int:
+        """The 2D ``entity`` (``CARTESIAN_POINT`` or ``DIRECTION``) of ``v``, shared by its text."""
         r = self.b.real
-        text = f"{r(p.X())},{r(p.Y())}"
-        n = self.points.get(text)
+        text = f"{r(v.X())},{r(v.Y())}"
+        n = table.get(text)
         if n is None:
-            n = self.points[text] = self.b.add(f"CARTESIAN_POINT('',({text}))")
+            n = table[text] = self.b.add(f"{entity}('',({text}))")
         return n
 
+    def _point(self, p) -> int:
+        return self._pair(self.points, "CARTESIAN_POINT", p)
+
     def _direction(self, d) -> int:
-        r = self.b.real
-        text = f"{r(d.X())},{r(d.Y())}"
-        n = self.dirs.get(text)
-        if n is None:
-            n = self.dirs[text] = self.b.add(f"DIRECTION('',({text}))")
-        return n
+        return self._pair(self.dirs, "DIRECTION", d)
 
     def _shared(self, body: str) -> int:
         n = self.ids.get(body)
