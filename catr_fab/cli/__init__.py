@@ -31,14 +31,15 @@ class _Parser(argparse.ArgumentParser):
 
 def _parser() -> argparse.ArgumentParser:
     from catr_fab.cli import analyse, build, drawing, fabrication, job, kinematics, mesh, optimise, step, sweep
-    from catr_fab.cli import stiffness
+    from catr_fab.cli import load as load_cmd, stiffness
 
     p = _Parser(prog="catr-fab", description=(
         "Turn a coaxial antagonistic tubular robot (CATR) design into laser-cut files, meshes and "
         "verified kinematics. Units: mm and rad. DESIGN defaults to the embedded paper design."))
     p.add_argument("--version", action="version", version=f"catr-fab {version()}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for module in (build, analyse, fabrication, drawing, mesh, kinematics, optimise, job, sweep, step, stiffness):
+    for module in (build, analyse, fabrication, drawing, mesh, kinematics, optimise, job, sweep, step, stiffness,
+                   load_cmd):
         module.register(sub)
     return p
 

@@ -20,6 +20,7 @@ __all__ = [
     "N_MAX",
     "ROTATION_MAX",
     "MODULUS_MAX",
+    "DENSITY_MAX",
 ]
 
 #: Largest tube diameter (mm), also the bound of ``rules.radial_gap`` and ``rules.min_feature``:
@@ -54,3 +55,8 @@ ROTATION_MAX = 2.0 * math.pi
 #: Largest Young's modulus of a material (MPa): diamond's ≈ 1.2 × 10⁶ MPa (1 200 GPa), the
 #: stiffest solid known; a larger number is a modulus typed in Pa (193e9 for 193 GPa).
 MODULUS_MAX = 1.2e6
+
+#: Densest element, osmium, 22,590 kg/m³: a tube material's density above it is a typo (a
+#: value in kg/mm³ or g/cm³ read as kg/m³ errs the other way and is caught by being tiny only
+#: when it weighs on a result: the rod model's gravity, docs/model.md §3.7).
+DENSITY_MAX = 22_590.0

@@ -40,12 +40,15 @@ class Material:
     E : float, MPa (= N/mm²) — Young's modulus.
     strain_limit : float — recoverable (elastic or superelastic) strain, dimensionless.
     description : str — temper and where each number comes from.
+    density : float, kg/m³ — for the tubes' weight in the rod model (docs/model.md §3.7);
+        ``None`` when not given (gravity on the tubes then cannot be applied).
     """
 
     name: str
     E: float
     strain_limit: float
     description: str = ""
+    density: float | None = None
 
 
 def elastic_strain(proof_stress: float, E: float) -> float:
@@ -57,6 +60,10 @@ def elastic_strain(proof_stress: float, E: float) -> float:
 #: (ASM / AISI data).  Cold drawing lowers it by a few per cent at most; it is used for every
 #: temper (typical).
 E_304 = 193_000.0
+
+#: Densities (kg/m³, typical handbook values; not in the descriptions, which the drawings print):
+#: 304 stainless 8.00 g/cm³; superelastic NiTi 6.45 g/cm³ (below, in its entry).
+RHO_304 = 8000.0
 
 #: 0.2 % proof stresses (MPa) of the 304 tempers; see each entry's description for the source.
 PROOF_304 = MappingProxyType({
@@ -75,24 +82,28 @@ MATERIALS: Mapping[str, Material] = MappingProxyType(
             "(ASTM A908 needle tubing is furnished hard-drawn): E 193 GPa (handbook, typical); 0.2 % proof "
             "≈ 760 MPa (110 ksi, typical minimum quoted for full-hard tube at ≥ 140 ksi UTS) → elastic strain "
             "≈ 0.39 %",
+            RHO_304,
         ),
         "SS304-annealed": Material(
             "SS304-annealed", E_304, elastic_strain(PROOF_304["annealed"], E_304),
             "304 stainless tube, solution-annealed (soft; ordered specially): E 193 GPa (handbook, typical); "
             "0.2 % proof ≥ 205 MPa (30 ksi; ASTM A213 / A249 minimum for annealed TP304 tube, UTS ≥ 515 MPa) "
             "→ elastic strain ≈ 0.11 %",
+            RHO_304,
         ),
         "SS304-spring": Material(
             "SS304-spring", E_304, elastic_strain(PROOF_304["spring"], E_304),
             "304 stainless tube, spring temper (drawn harder than full hard): E 193 GPa (handbook, typical); "
             "0.2 % proof ≈ 965 MPa (140 ksi, typical; the ASTM A666 full-hard minimum for 301 strip) → "
             "elastic strain ≈ 0.50 %",
+            RHO_304,
         ),
         "NiTi": Material(
             "NiTi", 75_000.0, 0.06,
             "superelastic nitinol tube (alloy per ASTM F2063, which sets composition and transformation, not "
             "strain): austenite E ≈ 75 GPa (typical, 70–80 GPa quoted); recoverable strain 6 % (typical of "
             "manufacturers' superelastic tube data, which quote 6–8 %; the lower figure is used)",
+            6450.0,
         ),
     }
 )

@@ -170,6 +170,9 @@ class Segment:
     translation : (min, max) mm — range of the segment's advance ``q``.
     rotation : (min, max) rad — range of the base rotation ``theta_M``.
     compliant_length : mm — passive section behind the pattern (distal: 40).
+    transmission_compliance : mm/N — axial give of the drive between motor and inner tube
+        (lead screw, couplings), which the held actuator of the rod model yields by under its
+        pair force (docs/model.md §3.7); default 0, a rigid drive.
     """
 
     name: str
@@ -180,6 +183,7 @@ class Segment:
     compliant_length: float
     outer: Tube
     inner: Tube
+    transmission_compliance: float = 0.0
 
     def tube(self, which: str) -> Tube:
         """The ``"outer"`` or ``"inner"`` tube."""
@@ -427,6 +431,9 @@ def _validate_segment(seg: Segment, path: str, rules: Rules) -> list[str]:
     else:
         p += _validate_size(seg.compliant_length, f"{path}.compliant_length", "mm", limits.LENGTH_MAX, "a length",
                             zero_ok=True)
+    c_t = seg.transmission_compliance
+    if not (c_t >= 0 and math.isfinite(c_t)):
+        p.append(_v(f"{path}.transmission_compliance", c_t, "mm/N", "must be a non-negative finite compliance"))
     p += _validate_tube(seg.outer, f"{path}.outer")
     p += _validate_tube(seg.inner, f"{path}.inner")
     o, i = seg.outer, seg.inner

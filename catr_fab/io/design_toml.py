@@ -28,11 +28,12 @@ __all__ = ["load_design", "loads_design", "default_design_text", "DEFAULT_DESIGN
 DEFAULT_DESIGN_NAME = "paper-dual-segment"
 
 _TOP = {"name", "segments", "rules", "materials"}
-_SEGMENT = {"name", "length", "stroke", "translation", "rotation", "compliant_length", "outer", "inner"}
+_SEGMENT = {"name", "length", "stroke", "translation", "rotation", "compliant_length", "transmission_compliance",
+            "outer", "inner"}
 _TUBE = {"od", "id", "material", "base_length", "tip_length", "slits"}
 _SLITS = {"beta", "l_s", "d_g", "N", "n", "d_s", "d_h", "theta_s", "table1_waivers"}
 _RULES = {"radial_gap", "min_feature"}
-_MATERIAL = {"E", "strain_limit", "description"}
+_MATERIAL = {"E", "strain_limit", "density", "description"}
 
 _SEGMENT_DEFAULTS = {"translation": [0.0, 0.0], "rotation": [0.0, 2.0 * math.pi], "compliant_length": 0.0}
 _TUBE_DEFAULTS = {"base_length": 20.0, "tip_length": 1.0}
@@ -161,7 +162,12 @@ def _materials(data: Any, c: _Collector) -> dict[str, Material]:
                   "(diamond's; catr_fab.design.limits)")
         if not (0 < eps < 0.2):
             c.add(f"{path}.strain_limit = {eps:g}: must lie in (0, 0.2) (dimensionless strain, not %)")
-        table[name] = Material(name, E, eps, c.string(entry, "description", path))
+        density = c.number(entry, "density", path, "kg/m³", None) if "density" in entry else None
+        if density is not None and not (0 < density <= limits.DENSITY_MAX):
+            c.add(f"{path}.density = {density:g} kg/m³: must be a positive density ≤ {limits.DENSITY_MAX:g} kg/m³ "
+                  "(osmium's; catr_fab.design.limits)")
+            density = None
+        table[name] = Material(name, E, eps, c.string(entry, "description", path), density)
     return table
 
 
@@ -240,6 +246,7 @@ def _segment(data: Any, path: str, materials: dict, c: _Collector) -> Segment | 
         compliant_length=c.number(d, "compliant_length", path, "mm", _SEGMENT_DEFAULTS["compliant_length"]),
         outer=outer,
         inner=inner,
+        transmission_compliance=c.number(d, "transmission_compliance", path, "mm/N", 0.0),
     )
 
 
@@ -321,12 +328,16 @@ def dumps_design(robot: Robot) -> str:
         lines += ["[rules]", f"radial_gap = {robot.rules.radial_gap!r}",
                   f"min_feature = {robot.rules.min_feature!r}", ""]
     for key, m in sorted(custom.items()):
-        lines += [f"[materials.{_key(key)}]", f"E = {m.E!r}", f"strain_limit = {m.strain_limit!r}",
-                  f"description = {_toml_value(m.description)}", ""]
+        lines += [f"[materials.{_key(key)}]", f"E = {m.E!r}", f"strain_limit = {m.strain_limit!r}"]
+        lines += [f"density = {m.density!r}"] if m.density is not None else []
+        lines += [f"description = {_toml_value(m.description)}", ""]
     for seg in robot.segments:
         lines += ["[[segments]]", f"name = {_toml_value(seg.name)}", f"length = {seg.length!r}",
                   f"stroke = {_toml_value(seg.stroke)}", f"translation = {_toml_value(seg.translation)}",
-                  f"rotation = {_toml_value(seg.rotation)}", f"compliant_length = {seg.compliant_length!r}", ""]
+                  f"rotation = {_toml_value(seg.rotation)}", f"compliant_length = {seg.compliant_length!r}"]
+        if seg.transmission_compliance:  # written only when set, so older designs keep their bytes
+            lines += [f"transmission_compliance = {seg.transmission_compliance!r}"]
+        lines += [""]
         for which in ("outer", "inner"):
             t = seg.tube(which)
             s = t.slits

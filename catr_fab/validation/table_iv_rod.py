@@ -1,0 +1,81 @@
+"""Table IV under each set-up the paper may have used, by the rod of docs/model.md §3.7 (§7.2).
+
+The paper hangs 20, 30 and 40 g from the proximal tip at ``D_p^p = 0.5, 1, 1.5 mm`` and does not
+say how the segment was oriented or whether its actuator held a position or a force.  Each
+set-up here is one reading: the bending plane vertical with the bend going up or down, or
+horizontal with the load across it; the actuator held in position (a lead screw, the paper's
+unit) or in force.  The tubes' own weight acts too.  Nothing is fitted: the section stiffness is
+the FE one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from catr_fab.design.model import Segment
+from catr_fab.errors import CatrFabError
+from catr_fab.physics.loading import Adjust, load_case
+from catr_fab.physics.statics import G_N_PER_GRAM
+from catr_fab.validation.paper import TABLE4_DEVIATION_MM
+
+__all__ = ["SETUPS", "HELD", "cases", "predict", "setups"]
+
+#: ``{name: (description, gravity in the segment frame in g)}``.  The segment frame's ``x`` points
+#: to the outer spine, the way a push bends (docs/model.md §1.4).
+SETUPS = {
+    "vertical-up": ("bending plane vertical, pushing bends the tip up, the load hangs from it", (-1.0, 0.0, 0.0)),
+    "vertical-down": ("bending plane vertical, pushing bends the tip down, the load hangs from it", (1.0, 0.0, 0.0)),
+    "horizontal": ("bending plane horizontal, the load hangs across it (lateral)", (0.0, -1.0, 0.0)),
+}
+
+#: The actuator holds its position (lead screw) or its unloaded force.
+HELD = ("position", "force")
+
+
+def cases() -> list[tuple[float, float, float]]:
+    """Table IV as ``(D_p mm, load g, measured deviation mm)`` in the paper's order."""
+    return [(D, g, m) for D, loads in TABLE4_DEVIATION_MM.items() for g, m in loads.items()]
+
+
+def predict(segment: Segment, outer: dict, inner: dict, setup: str, held: str, adjust: Adjust = Adjust(),
+            rows=None) -> list[dict]:
+    """The rod's deviation for each Table IV row (or ``rows`` of ``(D_p, grams, measured)``) under one
+    set-up: ``[{"Dp", "load_g", "measured", "predicted" (mm or None), "locks", "yields"}]``.
+    ``predicted`` is ``None`` where no equilibrium continues from the unloaded shape."""
+    g = np.asarray(SETUPS[setup][1])
+    out = []
+    for D, grams, meas in rows if rows is not None else cases():
+        try:
+            lc = load_case(segment, outer, inner, D_p=D, force=tuple(grams * G_N_PER_GRAM * g), held=held,
+                           gravity=tuple(g), adjust=adjust)
+        except CatrFabError:
+            out.append({"Dp": D, "load_g": grams, "measured": meas, "predicted": None, "locks": None, "yields": None})
+            continue
+        out.append({"Dp": D, "load_g": grams, "measured": meas, "predicted": lc["deviation"],
+                    "locks": [d for d, lk in lc["locks"].items() if lk["engaged"]],
+                    "yields": any(s["yields"] for s in lc["strain"].values()),
+                    "strain": max(s["peak"] for s in lc["strain"].values()), "N": lc["N"]})
+    return out
+
+
+def _rms(rows) -> float | None:
+    if any(r["predicted"] is None for r in rows):
+        return None
+    return float(np.sqrt(np.mean([(r["predicted"] - r["measured"]) ** 2 for r in rows])))
+
+
+def setups(segment: Segment, outer: dict, inner: dict) -> list[dict]:
+    """Every set-up × held mode: ``[{"setup", "description", "held", "rows", "rms", "ratio"}]``;
+    ``ratio`` is the mean of predicted over measured (how far from the bench, as a factor)."""
+    out = []
+    for name, (desc, _g) in SETUPS.items():
+        for held in HELD:
+            rows = predict(segment, outer, inner, name, held)
+            ok = [r for r in rows if r["predicted"] is not None]
+            ratio = float(np.mean([r["predicted"] / r["measured"] for r in ok])) if ok else None
+            out.append({"setup": name, "description": desc, "held": held, "rows": rows, "rms": _rms(rows),
+                        "ratio": ratio, "ratio_range": [min(r["predicted"] / r["measured"] for r in ok),
+                                                        max(r["predicted"] / r["measured"] for r in ok)] if ok else None,
+                        "locks_engaged": sum(1 for r in ok if r["locks"]),
+                        "yields": sum(1 for r in ok if r["yields"])})
+    return out
