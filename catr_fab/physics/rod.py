@@ -4,32 +4,31 @@
 Model
 -----
 The two tubes of a segment share one centreline (coaxial, Assumption 2), touch without friction
-(Assumption 4) and are welded only at the tip.  Their sum is one inextensible, unshearable rod in
-3D whose reference line is the **outer tube's neutral fibre** (at ``+d_o`` from the tube axis,
-toward the outer spine, body axis ``e1``): that fibre keeps its length ``L`` as the segment bends,
-as in Eq. 1, so the tube axis lengthens to ``L_b`` of Eq. 4 by itself.
+(Assumption 4) and are welded only at the tip.  Their sum is one unshearable rod in 3D along the
+**tube axis** ``p(s)``, ``s ∈ [0, L]`` the arc length of the **outer tube's neutral fibre**, which
+keeps its length ``L`` as the segment bends (as in Eq. 1).  Nested tubes twist together about
+their common axis, so the axis is also the torsion axis.
 
 * Section (body frame ``e1`` toward the outer spine, ``e2 = e3 × e1``, ``e3`` the tangent):
   ``K = diag(EI_lateral, EI_bend, GJ)``, each the sum of the two tubes' FE values
   (docs/stiffness.md); each tube bends about its own neutral axis.
-* Actuation: the inner tube carries an axial force ``−N`` (``N > 0`` pushes it) and the outer
-  ``+N``, a pair whose lever is ``d = d_o + d_i`` between the two neutral axes.  Frictionless
+* Kinematics: the outer fibre at ``+d_o e1`` is inextensible, so the axis stretches by
+  ``d_o u₂``: ``p' = (1 + d_o u₂) R e3`` and ``R' = R û`` (Eq. 4's ``L_b = L + d_o θ`` on an arc).
+* Actuation: the inner tube carries an axial force ``−N`` (``N > 0`` pushes it), a pair with the
+  outer tube whose lever is ``d = d_o + d_i`` between the two neutral axes.  Frictionless
   contact passes no axial shear, so ``N`` is constant along the segment and its couple ``d N`` is
-  constant in the body frame: it acts as a rest curvature ``d N / EI_bend`` about ``e2``.
-  Constitutive law: ``K u = Rᵀ m + e2 d N``.  An external axial resultant ``n · e3`` is carried
-  along the reference line.  (Shared by ``EA`` it would act ``s_i d`` ≈ 0.63 mm further in on the
-  paper segment; with an inextensible reference line that moment would have no reciprocal
-  stretch and break the compliance's symmetry, so it is left out: under Table IV's loads it is
-  ≤ 3 % of the bending moment, docs/model.md §3.7.)
-* Held actuator: the inner tube's neutral fibre is longer than the reference line by
-  ``d ∫ u₂ ds`` (first order in the offset) and the pair stretches the tubes apart by
-  ``N (L C + c_t)`` with ``C = 1/EA_o + 1/EA_i`` and ``c_t`` the transmission's compliance
-  (mm/N), so ``D_p = d ∫₀ᴸ u₂ ds + N (L C + c_t)``.  With ``C = c_t = 0`` this is Eq. 3.
-  Force-held: ``N`` is given instead.
-* Equilibrium (Kirchhoff): ``p' = R e3``, ``R' = R û``, ``n' = −f``, ``m' = −p' × n`` with ``n``,
-  ``m`` the internal force and moment (world frame) about the reference line, ``f`` the tubes'
-  weight per length.  Base clamped; at the tip ``n = F`` and ``m = M + (c − p) × F``, the loads
-  acting at the tube axis point ``c = p − d_o R e1``.
+  constant in the body frame: a rest curvature ``d N / EI_bend`` about ``e2``.  An external axial
+  resultant ``n_t = (Rᵀ n)₃`` is carried by the inextensible outer fibre, at ``d_o`` from the
+  axis (the reaction whose work is the axis's stretch ``d_o u₂``, so the model stays
+  reciprocal).  Constitutive law: ``K u = Rᵀ m + e2 (d N + d_o n_t)``.
+* Held actuator: the inner tube's neutral fibre is longer than the outer's by ``d ∫ u₂ ds``
+  (first order in the offsets) and the pair stretches the tubes apart by ``N (L C + c_t)`` with
+  ``C = 1/EA_o + 1/EA_i`` and ``c_t`` the transmission's compliance (mm/N), so
+  ``D_p = d ∫₀ᴸ u₂ ds + N (L C + c_t)``.  With ``C = c_t = 0`` this is Eq. 3.  Force-held: ``N``
+  is given instead.
+* Equilibrium (Kirchhoff): ``n' = −f``, ``m' = −p' × n`` with ``n``, ``m`` the internal force and
+  moment (world frame) about the axis, ``f`` the tubes' weight per length.  Base clamped at the
+  axis; at the tip ``n = F`` and ``m = M``, the loads acting at the tip's axis point.
 * A chain: the next segment's base frame is the previous tip's axis point and frame (twist-free,
   as in Eq. 17 with the kept ``R_z(−α)``), advanced ``q`` along its tangent and turned by its own
   ``θ_M``.  What runs through the proximal segment (the distal compliant section) adds no
@@ -69,8 +68,10 @@ __all__ = [
 #: (7e-7 mm at D_p = 1.5 mm under 0.06 N; the compliance by 2e-7 relative).
 STEPS = 40
 
-#: Newton iterations before a load step is halved (load continuation).
+#: Newton iterations allowed from a warm start, and within one continuation step (where a step
+#: that needs more, or any damping, is halved so that the branch is followed).
 _ITERATIONS = 25
+_CLEAN_ITERATIONS = 8
 
 #: Relative central-difference step of the shooting Jacobian.
 _FD = 1e-6
@@ -182,44 +183,52 @@ def _rz(a: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def _skew_cols(R, u):
-    """``R û`` for (3, 3, k) frames and (3, k) curvatures."""
-    c0 = R[:, 1] * u[2] - R[:, 2] * u[1]
-    c1 = R[:, 2] * u[0] - R[:, 0] * u[2]
-    c2 = R[:, 0] * u[1] - R[:, 1] * u[0]
-    return np.stack([c0, c1, c2], axis=1)
-
-
 def _curvature(sec: RodSection, R, n, m, N):
-    """Body curvature ``u`` (3, k) from the constitutive law of the module docstring."""
-    mb = np.einsum("jik,jk->ik", R, m)
-    mb[1] += sec.lever * N
+    """Body curvature ``u`` (3, k) from the constitutive law of the module docstring, for frames
+    ``R`` (3, 3, k), internal forces ``n`` and moments ``m`` (3, k) and pair forces ``N`` (k,)."""
+    mb = (R * m[:, None, :]).sum(axis=0)  # Rᵀ m
+    mb[1] += sec.lever * N + sec.d_o * (R[:, 2] * n).sum(axis=0)
     return mb / sec.K[:, None]
 
 
-def _rhs(sec: RodSection, f, R, n, m, N):
+def _rhs(sec: RodSection, f, y, N):
+    """``y'`` for the flat state ``y`` (19, k): rows ``p`` 0–2, ``R`` 3–11 (row-major), ``n`` 12–14,
+    ``m`` 15–17, ``∫u₂`` 18.  Written out component by component: at 15 columns numpy's per-call
+    cost dominates, and this is a third of the calls of the cross/einsum form."""
+    k = y.shape[1]
+    R = y[3:12].reshape(3, 3, k)
+    n, m = y[12:15], y[15:18]
     u = _curvature(sec, R, n, m, N)
+    dy = np.empty_like(y)
     t = R[:, 2]
-    return t, _skew_cols(R, u), -f[:, None] * np.ones_like(n), -np.cross(t, n, axis=0), u[1]
+    stretch = 1.0 + sec.d_o * u[1]  # the axis lengthens as the outer neutral fibre keeps its length
+    dy[0:3] = t * stretch
+    dR = dy[3:12].reshape(3, 3, k)
+    dR[:, 0] = R[:, 1] * u[2] - t * u[1]
+    dR[:, 1] = t * u[0] - R[:, 0] * u[2]
+    dR[:, 2] = R[:, 0] * u[1] - R[:, 1] * u[0]
+    dy[12:15] = -f[:, None]
+    dy[15] = (n[1] * t[2] - n[2] * t[1]) * stretch  # −p' × n
+    dy[16] = (n[2] * t[0] - n[0] * t[2]) * stretch
+    dy[17] = (n[0] * t[1] - n[1] * t[0]) * stretch
+    dy[18] = u[1]
+    return dy
 
 
-def _integrate(sec: RodSection, f, p, R, n, m, N, steps: int, record: bool):
-    """RK4 over one segment from its base; arrays carry a trailing column axis ``k``.
-    Returns the end state and ``∫ u₂ ds``, and with ``record`` the states at every step."""
+def _integrate(sec: RodSection, f, y, N, steps: int, record: bool):
+    """RK4 over one segment from its base for the flat states ``y`` (19, k); returns the end state
+    and, with ``record``, the states at every step (steps + 1, 19, k)."""
     h = sec.L / steps
-    a = np.zeros(p.shape[1])
-    out = [(p, R, n, m)] if record else None
+    out = [y] if record else None
     for _ in range(steps):
-        k1 = _rhs(sec, f, R, n, m, N)
-        k2 = _rhs(sec, f, R + 0.5 * h * k1[1], n + 0.5 * h * k1[2], m + 0.5 * h * k1[3], N)
-        k3 = _rhs(sec, f, R + 0.5 * h * k2[1], n + 0.5 * h * k2[2], m + 0.5 * h * k2[3], N)
-        k4 = _rhs(sec, f, R + h * k3[1], n + h * k3[2], m + h * k3[3], N)
-        incr = [h / 6.0 * (w + 2 * x + 2 * y + z) for w, x, y, z in zip(k1, k2, k3, k4)]
-        p, R, n, m = p + incr[0], R + incr[1], n + incr[2], m + incr[3]
-        a = a + incr[4]
+        k1 = _rhs(sec, f, y, N)
+        k2 = _rhs(sec, f, y + (0.5 * h) * k1, N)
+        k3 = _rhs(sec, f, y + (0.5 * h) * k2, N)
+        k4 = _rhs(sec, f, y + h * k3, N)
+        y = y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
         if record:
-            out.append((p, R, n, m))
-    return p, R, n, m, a, out
+            out.append(y)
+    return y, out
 
 
 def _shoot(chain, acts, x, force, moment, gravity, steps, record=False):
@@ -228,36 +237,31 @@ def _shoot(chain, acts, x, force, moment, gravity, steps, record=False):
     Returns ``(residual (6 + nseg, k), tip axis (3, k), tip frame (3, 3, k), records)``."""
     k = x.shape[1]
     R = np.repeat(_rz(acts[0].theta_M)[:, :, None], k, axis=2)
-    p = (chain[0].d_o * R[:, 0]).copy()  # the outer neutral fibre at the base
+    p = np.zeros((3, k))
     n, m = x[0:3].copy(), x[3:6].copy()
-    m = m - np.cross(p, n, axis=0)  # x holds the base moment about the axis point (origin)
     g = np.zeros(3) if gravity is None else np.asarray(gravity, dtype=float)
     compat, records = [], []
     for j, (sec, act) in enumerate(zip(chain, acts)):
         if j:
-            # junction: from the previous reference fibre to its axis point, advance q, turn θ_M,
-            # out to this segment's reference fibre; m is carried about the moving point.
-            prev = chain[j - 1]
-            q = act.q
-            axis_pt = p - prev.d_o * R[:, 0]
+            # junction: advance q along the tip's axis (rigid), turn by this segment's θ_M
+            # against the previous one's (Eq. 17's R_z(−α) R_z(α)); m is carried to the new point.
             R = np.einsum("ijk,jl->ilk", R, _rz(-acts[j - 1].theta_M) @ _rz(act.theta_M))
-            new_p = axis_pt + q * R[:, 2] + sec.d_o * R[:, 0]
-            m = m - np.cross(new_p - p, n, axis=0)
-            p = new_p
+            step = act.q * R[:, 2]
+            m = m - np.cross(step, n, axis=0)
+            p = p + step
         N = x[6 + j]
-        p, R, n, m, a, rec = _integrate(sec, sec.weight * g, p, R, n, m, N, steps, record)
+        y = np.vstack([p, R.reshape(9, k), n, m, np.zeros((1, k))])
+        y, rec = _integrate(sec, sec.weight * g, y, N, steps, record)
+        p, R, n, m, a = y[0:3], y[3:12].reshape(3, 3, k), y[12:15], y[15:18], y[18]
         records.append(rec)
         if act.held == "position":
             compat.append(sec.lever * a + sec.axial_compliance * N - act.D_p)
         else:
             compat.append(N - act.N)
-    last = chain[-1]
-    tip = p - last.d_o * R[:, 0]
+    tip = p
     F = np.asarray(force, dtype=float)[:, None]
     M = np.asarray(moment, dtype=float)[:, None]
-    r_n = n - F
-    r_m = m - (M + np.cross(tip - p, F, axis=0))
-    res = np.vstack([r_n, r_m, np.array(compat)])
+    res = np.vstack([n - F, m - M, np.array(compat)])
     tip_R = np.einsum("ijk,jl->ilk", R, _rz(-acts[-1].theta_M))
     return res, tip, tip_R, records
 
@@ -312,106 +316,123 @@ def _guess(chain, acts, force, moment, gravity):
 
 
 def solve(chain, acts, *, force=(0.0, 0.0, 0.0), moment=(0.0, 0.0, 0.0), gravity=None,
-          steps: int = STEPS, guess=None, _depth: int = 0) -> RodState:
+          steps: int = STEPS, guess=None) -> RodState:
     """Equilibrium of the chain ``chain`` (RodSection per segment) driven by ``acts`` (Actuation
     per segment) under a tip force ``force`` (N) and moment ``moment`` (N mm, about the tip axis
     point), both fixed in the first segment's base frame, and the tubes' weight along ``gravity``
     (in the same frame, in units of standard gravity: ``(-1, 0, 0)`` is 1 g along ``−x``; the
-    weight per length is ``sec.weight`` times it).  Raises :class:`CatrFabError` if no
-    equilibrium is found continuing from the unloaded shape.
+    weight per length is ``sec.weight`` times it).
+
+    The equilibrium is the one **continued from the unloaded shape**: all loads are scaled by
+    ``λ`` from 0 (where the state is known exactly: no internal force or moment, each ``N`` at its
+    unloaded value) to 1, in steps that halve until Newton converges in a few undamped
+    iterations, so that a large load follows its branch rather than jumping to another
+    equilibrium (a folded-over one).  ``guess`` (a :attr:`RodState.x`) is tried first at λ = 1.
+    Raises :class:`CatrFabError` if the branch cannot be followed to λ = 1 (a limit point: the
+    load folds the segment over).
     """
     chain, acts = list(chain), _prepare(list(chain), acts, gravity, steps)
     if len(chain) != len(acts) or not chain:
         raise ValueError("one Actuation per RodSection, at least one")
-    x0 = _guess(chain, acts, force, moment, gravity) if guess is None else np.asarray(guess, float)
+    F, M = np.asarray(force, dtype=float), np.asarray(moment, dtype=float)
+    g = None if gravity is None else np.asarray(gravity, dtype=float)
+
+    def shooter(lam):
+        gl = None if g is None else lam * g
+        return lambda cols: _shoot(chain, acts, cols, lam * F, lam * M, gl, steps)[0]
+
     with np.errstate(over="ignore", invalid="ignore"):  # a rejected Newton trial may blow up; it is damped
-        x = _newton(lambda cols: _shoot(chain, acts, cols, force, moment, gravity, steps)[0], x0)
-    if x is None:
-        if _depth >= 6:
-            raise CatrFabError("rod: no equilibrium found continuing from the unloaded shape "
-                               "(the load folds the segment over)")
-        # load continuation: reach half the load first and continue from there
-        half = solve(chain, acts, force=0.5 * np.asarray(force, float), moment=0.5 * np.asarray(moment, float),
-                     gravity=gravity, steps=steps, guess=guess, _depth=_depth + 1)
-        return solve(chain, acts, force=force, moment=moment, gravity=gravity, steps=steps,
-                     guess=half.x, _depth=_depth + 1)
-    return _state(chain, acts, x, force, moment, gravity, steps)
+        x = None
+        if guess is not None:
+            x, _clean = _newton(shooter(1.0), np.asarray(guess, dtype=float))
+        if x is None:
+            x = _continue(shooter, _guess(chain, acts, 0.0 * F, 0.0 * M, None))
+    return _state(chain, acts, x, F, M, g, steps)
 
 
-def _newton(shoot, x):
-    """Damped Newton on the shooting residual; ``None`` if it does not converge.
+def _continue(shooter, x):
+    """Natural-parameter continuation in the load factor λ from the exact unloaded state ``x``."""
+    lam, step = 0.0, 1.0
+    while lam < 1.0:
+        step = min(step, 1.0 - lam)
+        trial, clean = _newton(shooter(lam + step), x, _CLEAN_ITERATIONS)
+        if trial is not None and clean:
+            x, lam = trial, lam + step
+            step *= 2.0
+            continue
+        step *= 0.5
+        if step < 1e-4:
+            raise CatrFabError(f"rod: the equilibrium cannot be followed beyond {lam:.1%} of the load "
+                               "from the unloaded shape (a limit point: the load folds the segment over)")
+    return x
+
+
+def _newton(shoot, x, iterations: int = _ITERATIONS):
+    """Damped Newton on the shooting residual: ``(x, clean)``, ``clean`` when no step was damped;
+    ``(None, False)`` if it does not converge in ``iterations``.
 
     Hand-written rather than ``scipy.optimize.root``: every integration carries the Jacobian's
     columns along at almost no cost (numpy's per-call overhead dominates at 15 columns), so a
     full Newton step each time converges in 3–5 integrations where MINPACK's ``hybrj``, which
-    also takes the Jacobian at every call, spent 12 on the paper segment."""
-    scale = None
-    for _ in range(_ITERATIONS):
-        cols, h = _columns(x)
+    also takes the Jacobian at every call, spent 12 on the paper segment.  A trial step is judged
+    by the residual of the same integration that gives the next Jacobian."""
+    scale, clean, step, dx, norm = None, True, 1.0, None, np.inf
+    base = x
+    for _ in range(iterations):
+        trial = base if dx is None else base - step * dx
+        cols, h = _columns(trial)
         res = shoot(cols)
-        r, J = res[:, 0], _jacobian(res, h)
+        r = res[:, 0]
         if scale is None:
-            scale = 1.0 / (np.abs(J).max(axis=1) * (1.0 + np.abs(x).max()))
-        norm = np.linalg.norm(r * scale)
+            J0 = _jacobian(res, h)
+            scale = 1.0 / (np.abs(J0).max(axis=1) * (1.0 + np.abs(trial).max()))
+        n_t = np.linalg.norm(r * scale)
+        if dx is not None and not (np.isfinite(n_t) and n_t < norm):
+            step *= 0.5  # damp: retry a shorter step from the same point
+            clean = False
+            if step < 1.0 / 256:
+                return None, False
+            continue
+        base, norm, step = trial, n_t, 1.0
+        J = _jacobian(res, h)
         try:
             dx = np.linalg.solve(J, r)
         except np.linalg.LinAlgError:
-            return None
+            return None, False
         if not np.all(np.isfinite(dx)):
-            return None
-        if np.max(np.abs(dx) / (1.0 + np.abs(x))) < 1e-12 or norm < 1e-15:
-            return x - dx
-        step = 1.0
-        for _ in range(8):
-            trial = x - step * dx
-            r_t = shoot(trial[:, None])[:, 0]
-            if np.all(np.isfinite(r_t)) and np.linalg.norm(r_t * scale) < norm:
-                break
-            step *= 0.5
-        else:
-            return None
-        x = trial
-    return None
+            return None, False
+        if np.max(np.abs(dx) / (1.0 + np.abs(base))) < 1e-12 or norm < 1e-15:
+            return base - dx, clean
+    return None, False
 
 
 def _state(chain, acts, x, force, moment, gravity, steps) -> RodState:
     cols, h = _columns(x)
     res, tip, tip_R, recs = _shoot(chain, acts, cols, force, moment, gravity, steps, record=True)
     s, axis, Rs, us = [], [], [], []
-    for sec, act, rec, j in zip(chain, acts, recs, range(len(chain))):
-        p = np.stack([r[0][:, 0] for r in rec])
-        R = np.stack([r[1][:, :, 0] for r in rec])
-        n = np.stack([r[2][:, 0] for r in rec])
-        m = np.stack([r[3][:, 0] for r in rec])
+    for j, (sec, rec) in enumerate(zip(chain, recs)):
+        y = np.stack([r[:, 0] for r in rec])  # (steps + 1, 19)
+        p, R, n, m = y[:, 0:3], y[:, 3:12].reshape(-1, 3, 3), y[:, 12:15], y[:, 15:18]
         u = _curvature(sec, np.moveaxis(R, 0, -1), n.T, m.T, x[6 + j]).T
         s.append(np.linspace(0.0, sec.L, steps + 1))
-        axis.append(p - sec.d_o * R[:, :, 0])
+        axis.append(p)
         Rs.append(R)
         us.append(u)
     jac = {"x": _jacobian(res, h), "tip": _jacobian(tip, h),
-           "rot": _jacobian(_rotvec(tip_R, tip_R[:, :, 0]), h), "lever": tip[:, 0] - _last_ref(chain, recs)}
+           "rot": _jacobian(_rotvec(tip_R, tip_R[:, :, 0]), h)}
     return RodState(s=s, axis=axis, R=Rs, u=us, N=[float(v) for v in x[6:]], base_force=x[0:3].copy(),
                     base_moment=x[3:6].copy(), tip=tip[:, 0].copy(), tip_R=tip_R[:, :, 0].copy(), x=x.copy(),
                     jac=jac)
 
 
-def _last_ref(chain, recs):
-    return recs[-1][-1][0][:, 0]
-
-
 def compliance(state: RodState) -> np.ndarray:
     """The linearised 6×6 tip compliance at ``state`` (base frame): ``[δc; δψ] = C [δF; δM]`` with
     ``c`` the tip axis point (mm), ``ψ`` the tip rotation vector (rad), ``F`` (N) and ``M`` (N mm,
-    about the tip axis point) dead loads.  From the shooting Jacobian ``J``: the residual moves
-    with the loads by ``∂r/∂F = [−I; −[c − p]ₓ]`` and ``∂r/∂M = [0; −I]``, so
-    ``δx = −J⁻¹ ∂r/∂w δw`` and ``C = [∂c/∂x; ∂ψ/∂x] δx/δw``."""
+    about the tip axis point) dead loads.  From the shooting Jacobian ``J``: the tip residuals
+    move with the loads by ``∂r/∂(F, M) = −I``, so ``δx = −J⁻¹ ∂r/∂w δw`` and
+    ``C = [∂c/∂x; ∂ψ/∂x] δx/δw``."""
     J = state.jac["x"]
-    nx = J.shape[0]
-    lever = state.jac["lever"]  # c − p at the tip
-    dr = np.zeros((nx, 6))
-    dr[0:3, 0:3] = -np.eye(3)
-    lx = np.array([[0.0, -lever[2], lever[1]], [lever[2], 0.0, -lever[0]], [-lever[1], lever[0], 0.0]])
-    dr[3:6, 0:3] = -lx
-    dr[3:6, 3:6] = -np.eye(3)
+    dr = np.zeros((J.shape[0], 6))
+    dr[0:6, 0:6] = -np.eye(6)
     dx = -np.linalg.solve(J, dr)
     return np.vstack([state.jac["tip"], state.jac["rot"]]) @ dx
