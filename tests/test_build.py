@@ -46,7 +46,7 @@ def test_expected_files_exist(built):
     names = ["analysis.json", "design.toml", "kinematics.json", "report.html", "manifest.json",
              "cutlist.json", "inspection.json", "verification.json", "ik.json", "assembly.glb",
              "optimise/pareto.csv", "optimise/design.toml", "job.json", "stiffness.json",
-             "tolerance/sweep.csv", "tolerance/sweep.json"]
+             "tolerance/sweep.csv", "tolerance/sweep.json", "loads.json"]
     for seg in ("proximal", "distal"):
         for tube in ("outer", "inner"):
             names += [f"{seg}-{tube}.{ext}" for ext in ("dxf", "svg", "stl", "3mf", "glb", "nc")]

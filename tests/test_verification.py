@@ -196,9 +196,11 @@ def test_cli_ik_bad_targets(tmp_path, capsys):
 
 def test_build_stage_writes_sweeps_and_results(tmp_path, paper_robot, model):
     from catr_fab.pipeline import BuildContext, stage_verification
+    from catr_fab.pipeline.verification_file import stage_verification_file
 
     ctx = BuildContext(robot=paper_robot, out=tmp_path)
     files = stage_verification(ctx)
+    files += stage_verification_file(BuildContext(robot=paper_robot, out=tmp_path, results=dict(ctx.results)))
     names = sorted(f.name for f in files)
     assert names == ["sweep-distal.csv", "sweep-proximal.csv", "verification.json"]
     for j, seg in enumerate(model.segments):
@@ -217,7 +219,9 @@ def test_build_stage_writes_sweeps_and_results(tmp_path, paper_robot, model):
     first = (tmp_path / "verification.json").read_bytes()
     out2 = tmp_path / "again"
     out2.mkdir()
-    stage_verification(BuildContext(robot=paper_robot, out=out2))
+    again = BuildContext(robot=paper_robot, out=out2)
+    stage_verification(again)
+    stage_verification_file(BuildContext(robot=paper_robot, out=out2, results=dict(again.results)))
     assert (out2 / "verification.json").read_bytes() == first
 
 

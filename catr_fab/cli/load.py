@@ -120,12 +120,13 @@ def register(sub) -> None:
     sp.add_argument("--Dp", type=float, required=True, metavar="MM", help="push (> 0) or pull of the inner tube (mm)")
     sp.add_argument("--alpha", type=float, default=0.0, metavar="RAD",
                     help="the segment's base rotation θ_M (rad): the bending plane's azimuth (default 0)")
-    sp.add_argument("--force", metavar="FX,FY,FZ", help="tip force (N) in the segment's base frame (default 0,0,0)")
+    sp.add_argument("--force", metavar="FX,FY,FZ", help="tip force (N) in the segment's base frame (default 0,0,0); a value that starts with a minus "
+                         "needs the = form, --force=-0.2,0,0")
     sp.add_argument("--moment", metavar="MX,MY,MZ", help="tip moment (N mm) about the tip axis point (default 0,0,0)")
     sp.add_argument("--held", choices=("position", "force"), default="position",
                     help="the actuator holds D_p (position, default: a lead screw) or its unloaded force (force)")
     sp.add_argument("--gravity", metavar="GX,GY,GZ",
-                    help="the tubes' own weight along this vector in units of g, e.g. -1,0,0 (default: none)")
+                    help="the tubes' own weight along this vector in units of g, e.g. --gravity=-1,0,0 (default: none)")
     sp.add_argument("--calibration", metavar="FILE", help="a calibration overlay from catr-fab calibrate")
     sp.add_argument("--level", choices=("coarse", "default", "fine"), default="default",
                     help="FE mesh level of the section stiffness (default: default)")

@@ -17,7 +17,7 @@ from catr_fab.design.model import Segment
 from catr_fab.physics import rod
 from catr_fab.physics.sections import annulus_area
 
-__all__ = ["Adjust", "G", "section", "weight_per_length", "load_case", "strain_along", "compliance_axes"]
+__all__ = ["Adjust", "G", "section", "weight_per_length", "load_case", "load_series", "strain_along", "compliance_axes"]
 
 #: Standard gravity (m/s²).
 G = 9.80665
@@ -137,10 +137,27 @@ def load_case(segment: Segment, outer: dict, inner: dict, *, D_p: float, theta_M
     ``deviation`` (mm), ``compliance`` (6×6, mm/N, mm/(N mm), rad/N, rad/(N mm)), ``strain`` per
     tube, ``locks`` engaged, the pair force ``N_free``/``N`` (N) and the base reaction.
     """
+    return load_series(segment, outer, inner, D_p=D_p, theta_M=theta_M, loads=[(force, moment)], held=held,
+                       gravity=gravity, adjust=adjust)[0]
+
+
+def load_series(segment: Segment, outer: dict, inner: dict, *, D_p: float, loads, theta_M: float = 0.0,
+                held: str = "position", gravity=None, adjust: Adjust = Adjust()) -> list[dict]:
+    """:func:`load_case` for each ``(force, moment)`` of ``loads`` at one actuation, each continued
+    from the one before (the first from the free state): a growing load follows its branch at
+    the cost of one continuation step per load."""
     sec = section(segment, outer, inner, adjust, gravity is not None)
     free = rod.solve([sec], [rod.Actuation(D_p, theta_M)], gravity=gravity)
     act = rod.Actuation(D_p, theta_M, held=held, N=free.N[0] if held == "force" else None)
-    loaded = rod.solve([sec], [act], force=force, moment=moment, gravity=gravity, guess=free.x)
+    out, prev = [], free
+    for force, moment in loads:
+        loaded = rod.solve([sec], [act], force=force, moment=moment, gravity=gravity, start=prev)
+        prev = loaded
+        out.append(_case(segment, outer, inner, sec, free, loaded, D_p, theta_M, force, moment, held, gravity))
+    return out
+
+
+def _case(segment, outer, inner, sec, free, loaded, D_p, theta_M, force, moment, held, gravity) -> dict:
     C = rod.compliance(loaded)
     return {
         "segment": segment.name, "Dp": float(D_p), "theta_M": float(theta_M), "held": held,

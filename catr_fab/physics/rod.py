@@ -157,7 +157,8 @@ class RodState:
     axis points, ``R[k]`` (n, 3, 3) body frames, ``u[k]`` (n, 3) 1/mm body curvatures, and
     ``N[k]`` N the pair force; ``base_force``/``base_moment`` (3,) the reaction at the base (N,
     N mm, about the base axis point).  ``tip`` (3,) mm and ``tip_R`` (3, 3): the last tip in the
-    frame of Eq. 17 (``R(L) R_z(−θ_M)``).  ``x`` the solved unknowns, for warm starts."""
+    frame of Eq. 17 (``R(L) R_z(−θ_M)``).  ``x`` the solved unknowns and ``loads`` the
+    ``(force, moment, gravity)`` they balance, for continuing to other loads (``solve(start=)``)."""
 
     s: list
     axis: list
@@ -170,6 +171,7 @@ class RodState:
     tip_R: np.ndarray
     x: np.ndarray = field(repr=False)
     jac: dict = field(repr=False, default_factory=dict)
+    loads: tuple = field(repr=False, default=())
 
 
 def free_pair_force(sec: RodSection, D_p: float) -> float:
@@ -316,7 +318,7 @@ def _guess(chain, acts, force, moment, gravity):
 
 
 def solve(chain, acts, *, force=(0.0, 0.0, 0.0), moment=(0.0, 0.0, 0.0), gravity=None,
-          steps: int = STEPS, guess=None) -> RodState:
+          steps: int = STEPS, guess=None, start: RodState | None = None) -> RodState:
     """Equilibrium of the chain ``chain`` (RodSection per segment) driven by ``acts`` (Actuation
     per segment) under a tip force ``force`` (N) and moment ``moment`` (N mm, about the tip axis
     point), both fixed in the first segment's base frame, and the tubes' weight along ``gravity``
@@ -327,7 +329,9 @@ def solve(chain, acts, *, force=(0.0, 0.0, 0.0), moment=(0.0, 0.0, 0.0), gravity
     ``λ`` from 0 (where the state is known exactly: no internal force or moment, each ``N`` at its
     unloaded value) to 1, in steps that halve until Newton converges in a few undamped
     iterations, so that a large load follows its branch rather than jumping to another
-    equilibrium (a folded-over one).  ``guess`` (a :attr:`RodState.x`) is tried first at λ = 1.
+    equilibrium (a folded-over one).  ``start``, a state of the same chain and actuation solved
+    under other loads, is continued from instead (its loads to these).  ``guess`` (a
+    :attr:`RodState.x`) is tried first at λ = 1 without continuation.
     Raises :class:`CatrFabError` if the branch cannot be followed to λ = 1 (a limit point: the
     load folds the segment over).
     """
@@ -336,17 +340,24 @@ def solve(chain, acts, *, force=(0.0, 0.0, 0.0), moment=(0.0, 0.0, 0.0), gravity
         raise ValueError("one Actuation per RodSection, at least one")
     F, M = np.asarray(force, dtype=float), np.asarray(moment, dtype=float)
     g = None if gravity is None else np.asarray(gravity, dtype=float)
+    if start is not None:
+        F0, M0, g0 = (np.asarray(v, dtype=float) for v in start.loads)
+        x_start = start.x
+    else:
+        F0, M0, g0, x_start = 0.0 * F, 0.0 * M, np.zeros(3), None
+    g1 = np.zeros(3) if g is None else g
 
     def shooter(lam):
-        gl = None if g is None else lam * g
-        return lambda cols: _shoot(chain, acts, cols, lam * F, lam * M, gl, steps)[0]
+        gl = g0 + lam * (g1 - g0)
+        return lambda cols: _shoot(chain, acts, cols, F0 + lam * (F - F0), M0 + lam * (M - M0),
+                                   gl if np.any(gl) else None, steps)[0]
 
     with np.errstate(over="ignore", invalid="ignore"):  # a rejected Newton trial may blow up; it is damped
         x = None
         if guess is not None:
             x, _clean = _newton(shooter(1.0), np.asarray(guess, dtype=float))
         if x is None:
-            x = _continue(shooter, _guess(chain, acts, 0.0 * F, 0.0 * M, None))
+            x = _continue(shooter, _guess(chain, acts, 0.0 * F, 0.0 * M, None) if x_start is None else x_start)
     return _state(chain, acts, x, F, M, g, steps)
 
 
@@ -420,9 +431,11 @@ def _state(chain, acts, x, force, moment, gravity, steps) -> RodState:
         us.append(u)
     jac = {"x": _jacobian(res, h), "tip": _jacobian(tip, h),
            "rot": _jacobian(_rotvec(tip_R, tip_R[:, :, 0]), h)}
+    loads = (np.asarray(force, dtype=float).copy(), np.asarray(moment, dtype=float).copy(),
+             np.zeros(3) if gravity is None else np.asarray(gravity, dtype=float).copy())
     return RodState(s=s, axis=axis, R=Rs, u=us, N=[float(v) for v in x[6:]], base_force=x[0:3].copy(),
                     base_moment=x[3:6].copy(), tip=tip[:, 0].copy(), tip_R=tip_R[:, :, 0].copy(), x=x.copy(),
-                    jac=jac)
+                    jac=jac, loads=loads)
 
 
 def compliance(state: RodState) -> np.ndarray:

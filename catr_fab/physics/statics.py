@@ -22,8 +22,8 @@ Sign conventions (the ones this module uses everywhere)
   Loads in N, lengths in mm, moments in N mm, ``E`` in MPa = N/mm².
 * Stiffness: each tube bends about its own spine centroid, so ``I = I_bend`` of docs/model.md §2
   (``q (β + sin β)/8 - A d²``) — the paper's Eq. 7 with the neutral layers of Eq. 2;
-  ``moment="axis"`` uses ``∫ x² dA`` about the tube axis instead (a spine welded so that it
-  cannot slide, the stiff bound).
+  ``moment="axis"`` uses ``∫ x² dA`` about the tube axis instead (tubes passing shear to each
+  other along their whole length, which tip-welded tubes do not: docs/model.md §7.2).
 * The paper's third boundary condition ``w''(0) = 0`` contradicts its own constant-curvature
   solution under ``F_A`` alone (``w'' = F_A (d_o - d_i)/EI ≠ 0``) and over-determines the ODE;
   it is not imposed.  The conditions are ``w(0) = w'(0) = 0`` and the tip moment.

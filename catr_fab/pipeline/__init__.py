@@ -49,6 +49,8 @@ from catr_fab.pipeline.stages import (  # noqa: F401 - re-exported: the stage fu
     IK_LINE,
 )
 from catr_fab.pipeline.view import stage_view, stage_view_cells
+from catr_fab.pipeline.verification_file import stage_verification_file
+from catr_fab.pipeline.loads_files import stage_loads
 
 __all__ = ["BuildContext", "Stage", "STAGES", "FINAL_STAGES", "RESULTS", "run_build", "workers_of",
            "remove_stale_staging", "staging_prefix"]
@@ -59,7 +61,7 @@ log = logging.getLogger("catr_fab")
 #: Every result key a stage leaves (``BuildResult`` reads them; docs/architecture.md, pipeline).
 RESULTS = ("analyse", "paper", "kinematics", "cut", "job", "tolerance", "stiffness", "optimise", "verification",
            "workspace", "workspace_points", "statics", "ik", "mesh_pictures", "report_parts", "mesh", "step",
-           "inspect", "view_cells", "view")
+           "inspect", "view_cells", "view", "loads")
 
 #: The STEP stage's cost with a warm STEP cache (the files are read back); a tube not in the
 #: cache takes seconds.
@@ -77,6 +79,8 @@ STAGES: list[Stage] = [
     Stage("tolerance", stage_tolerance, writes=("tolerance",), cost=0.4),
     # cold: the four tubes of the paper design, 16 CPU seconds (benchmarks/README.md, "Finite elements")
     Stage("stiffness", stage_stiffness, writes=("stiffness",), cost=0.3, cold_cost=16.0),
+    # joins the stiffness group (it reads its records); cold: the rod's Table IV set-ups and sweeps
+    Stage("loads", stage_loads, reads=("stiffness",), writes=("loads",), cost=0.05, cold_cost=9.0),
     Stage("optimise", stage_optimise, writes=("optimise",), cost=1.0),
     Stage("verification", stage_verification, writes=("verification", "workspace", "workspace_points", "statics"),
           cost=0.45),
@@ -96,6 +100,8 @@ STAGES: list[Stage] = [
 FINAL_STAGES: list[Stage] = [
     Stage("limits", stage_limits, reads=("kinematics", "stiffness"), final=True),
     Stage("inspection", stage_inspection, reads=("inspect", "step"), writes=("inspect",), final=True),
+    Stage("verification-file", stage_verification_file, reads=("verification", "workspace", "statics", "loads"),
+          final=True),
     Stage("shop", stage_shop, reads=("job",), final=True),
     Stage("view", stage_view, reads=("kinematics", "stiffness", "view_cells"), writes=("view",), final=True),
     Stage("report", stage_report, reads=RESULTS, final=True),
@@ -264,6 +270,8 @@ def run_build(robot: Robot, dest: Path, options: dict | None = None, progress=No
             options["stiffness_cold"] = not all_cached(robot, options.get("stiffness_level", "default"),
                                                        options.get("stiffness_cache"),
                                                        3 if options.get("convergence") else 1)
+        # a design whose FE is not cached has never had its rod load cases solved either
+        options.setdefault("loads_cold", options["stiffness_cold"])
         layout = plan(STAGES, workers, options)
         pools, futures = [], []
         home_options = {"mesh_workers": max(1, workers - len(layout.away)), **options}

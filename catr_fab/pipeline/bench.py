@@ -27,3 +27,4 @@ def is_bench_segment(segment) -> bool:
 def _bench_segment():
     """The embedded design's proximal segment, parsed once (segments are immutable)."""
     return load_design(None).segments[0]
+

@@ -293,7 +293,9 @@ def stage_verification(ctx: BuildContext) -> list[Path]:
     """Expected push/pull sweeps per segment, workspace and Table IV numbers (docs/model.md §7).
 
     Writes ``sweep-<segment>.csv`` (docs/model.md §7 bench protocol, format in
-    :mod:`catr_fab.validation.bench`) and ``verification.json``.  ``ctx.results["verification"]``
+    :mod:`catr_fab.validation.bench`); the final stage ``verification-file``
+    (:func:`catr_fab.pipeline.bench.stage_verification_file`) writes ``verification.json`` from
+    these results and the ``loads`` stage's Table IV set-ups.  ``ctx.results["verification"]``
     holds the sweep summary, ``ctx.results["workspace"]`` a quick voxel volume (50k seeded
     samples; the converged two-method study is in benchmarks/README.md) and
     ``ctx.results["statics"]`` Table IV beside the force-held model with the calibrated ``EI``.
@@ -345,14 +347,6 @@ def stage_verification(ctx: BuildContext) -> list[Path]:
                    "note": ("Table IV is the paper's bench data for its proximal segment; EI calibrated "
                             "to it (the spine-only I_bend model predicts 20-40 mm: see benchmarks/README.md)")}
     ctx.results["statics"] = statics
-    data = {k: ctx.results[k] for k in ("verification", "workspace", "statics")}
-    # the arrays behind the report's figures stay out of the file (its rows are in the sweep CSVs)
-    data["verification"] = {k: v for k, v in data["verification"].items() if k != "expected"}
-    if data["statics"]:
-        data["statics"] = {k: v for k, v in data["statics"].items() if k != "columns"}
-    path = ctx.out / "verification.json"
-    write_text(path, json_text(data))
-    files.append(path)
     return files
 
 
@@ -444,7 +438,7 @@ def stage_ik(ctx: BuildContext) -> list[Path]:
 
 
 #: Report parts drawn at the end, from stages that may run in other processes (cheap: tables and inline SVG).
-LATE_PARTS = ("mesh", "optimise", "job", "tolerance", "stiffness", "view")
+LATE_PARTS = ("mesh", "optimise", "job", "tolerance", "stiffness", "view", "loads")
 
 
 def stage_report_parts(ctx: BuildContext) -> list[Path]:

@@ -25,7 +25,7 @@ from pathlib import Path
 from catr_fab.io.atomic import write_bytes
 from catr_fab.io.cache import cache_dir
 
-__all__ = ["KIND", "cached", "code_digest"]
+__all__ = ["KIND", "cached", "cached_in", "code_digest"]
 
 #: The cache folder's name under ``$CATR_FAB_CACHE``.
 KIND = "figures"
@@ -54,15 +54,28 @@ def _key(fn, args, kwargs) -> str | None:
     return hashlib.sha256(code_digest() + blob).hexdigest()
 
 
+def cached_in(kind: str):
+    """A decorator like :func:`cached` keeping its values in ``$CATR_FAB_CACHE/<kind>``: for another
+    result that is slow, pure and a function of picklable arguments (the build's rod load cases,
+    :mod:`catr_fab.pipeline.loads_files`)."""
+    def decorate(fn):
+        return _cached(fn, kind)
+    return decorate
+
+
 def cached(fn):
     """``fn`` (returning ``str`` or ``bytes``) answered from the figure cache when it drew the
     same arguments with the same code before (module docstring)."""
+    return _cached(fn, KIND)
+
+
+def _cached(fn, kind: str):
     @functools.wraps(fn)
     def inner(*args, **kwargs):
         key = _key(fn, args, kwargs)
         if key is None:
             return fn(*args, **kwargs)
-        path = cache_dir(KIND) / key[:2] / key
+        path = cache_dir(kind) / key[:2] / key
         try:
             data = path.read_bytes()
         except OSError:

@@ -176,6 +176,35 @@ def _statics_context(st) -> dict | None:
     return {"rows": rows, "columns": st["columns"], "mode": st.get("mode", ""), "note": st.get("note", "")}
 
 
+def _loads_context(loads) -> dict | None:
+    """The rod's compliance over ``D_p`` and Table IV under every set-up (docs/model.md §3.7, §7.2)."""
+    if not loads:
+        return None
+    from catr_fab.report.loads_figures import LOAD_N, compliance_ellipses
+
+    segments = []
+    for seg in loads["segments"]:
+        rows = seg["rows"]
+        pick = rows[:: max(1, (len(rows) - 1) // 4)]
+        segments.append({"name": seg["segment"], "section": seg["section"], "rows": [
+            {"Dp": r["Dp"], **{held: {"normal": r[held]["inplane"][0][0], "axial": r[held]["inplane"][1][1],
+                                      "lateral": r[held]["lateral"], "N": r[held]["N"]}
+                               for held in ("position", "force")}} for r in pick]})
+    t4 = loads.get("table_iv")
+    setups = None
+    if t4:
+        first = t4["setups"][0]["rows"]
+        setups = {"rows": [{"Dp": r["Dp"], "load_g": r["load_g"], "measured": r["measured"]} for r in first],
+                  "columns": [{"label": f"{c['setup']}, held in {c['held']}", "description": c["description"],
+                               "values": [r["predicted"] for r in c["rows"]],
+                               "locks": [bool(r["locks"]) for r in c["rows"]], "rms": c["rms"],
+                               "ratio_range": c["ratio_range"], "yields": c["yields"]} for c in t4["setups"]]}
+        ranked = [c for c in setups["columns"] if c["rms"] is not None]
+        setups["best"] = min(ranked, key=lambda c: c["rms"]) if ranked else None
+    return {"svg": compliance_ellipses(list(loads["segments"])), "load_g": LOAD_N / 9.80665e-3,
+            "segments": segments, "setups": setups, "model": loads["model"]}
+
+
 def _ik_context(ik: dict | None) -> dict | None:
     if not ik:
         return None
@@ -236,6 +265,7 @@ PARTS = {
                             if r.stiffness else None),
     "verification": lambda r: _verification_context(r.verification, r.workspace, r.workspace_points),
     "statics": lambda r: _statics_context(r.statics),
+    "loads": lambda r: _loads_context(r.loads),
     "ik": lambda r: _ik_context(r.ik),
     "mesh_views": lambda r: _mesh_views(r.mesh_pictures),
     "mesh": lambda r: _mesh_context(r.inspect, (r.parts or {}).get("mesh_views")),

@@ -88,6 +88,8 @@ class BuildResult:
     mesh_pictures : ``(name, vertices, faces)`` of each tube's coarse picture mesh near the pattern start.
     mesh : the mesh stage's summary.
     inspect : every mesh against the analytic integrals.
+    loads : the rod model's tip compliance over each segment's ``D_p`` and Table IV under every
+        set-up (``loads.json``, docs/files.md).
     view : the 3D view's transforms on each segment's slider grid and each tube's slit cell
         (``{"tables", "cells"}``, docs/files.md "The 3D view").
     parts : report parts already drawn from the fields above (figures drawn while the meshes ran).
@@ -111,6 +113,7 @@ class BuildResult:
     mesh: Mapping[str, Any] | None = None
     inspect: Mapping[str, Any] | None = None
     view: Mapping[str, Any] | None = None
+    loads: Mapping[str, Any] | None = None
     parts: Mapping[str, Any] | None = None
 
     @classmethod

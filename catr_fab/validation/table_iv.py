@@ -33,7 +33,8 @@ TABLE_IV = TABLE4_DEVIATION_MM
 #: Effective bending stiffness (N mm²) of the paper's proximal segment that reproduces Table IV
 #: best with force-held actuation (:func:`fit_stiffness`, least squares over the 9 deviations;
 #: rms 0.78 mm).  A calibration from the paper's bench data, ≈ 21× the spine-only ``I_bend``
-#: value (12.2) and 1/30 of the welded-spine ``∫x² dA`` value (7534); see benchmarks/README.md.
+#: value (12.2) and 1/30 of the ``∫x² dA`` value (7534, tubes passing shear along their length, which
+#: tip-welded tubes do not: docs/model.md §7.2); see benchmarks/README.md.
 TABLE_IV_EI_FIT = 251.3
 
 
@@ -69,7 +70,7 @@ def fit_stiffness(segment: Segment, mode: str = "force", bounds=(10.0, 1.0e4)) -
     """The single ``EI`` (N mm²) that best reproduces Table IV (least squares on the 9 deviations).
 
     A diagnostic, not a model: it says how stiff the segment behaved on the paper's bench
-    compared with the spine-only (``I_bend``) and welded-spine (``∫x² dA``) stiffnesses.
+    compared with the spine-only (``I_bend``) and full-shear (``∫x² dA``) stiffnesses.
     Returns ``{"EI", "mode", "rms_error", "max_abs_error", "predicted": [...]}`` (mm).
     """
     from dataclasses import replace
@@ -131,7 +132,7 @@ def table_iv_fast(segment: Segment, EI: float = TABLE_IV_EI_FIT, mode: str = "fo
 TABLE_IV_MODELS = (
     ("the paper's reading, E(I_o + I_i) with the lateral I", "lateral"),
     ("spine only, I_bend about the spine's centroid", "bend"),
-    ("welded spines, ∫x²dA about the tube axis", "axis"),
+    ("shear passed along the length (not this robot), ∫x²dA about the tube axis", "axis"),
 )
 
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from catr_fab.design.model import Segment
 from catr_fab.errors import CatrFabError
-from catr_fab.physics.loading import Adjust, load_case
+from catr_fab.physics.loading import Adjust, load_case, load_series
 from catr_fab.physics.statics import G_N_PER_GRAM
 from catr_fab.validation.paper import TABLE4_DEVIATION_MM
 
@@ -43,18 +43,42 @@ def predict(segment: Segment, outer: dict, inner: dict, setup: str, held: str, a
     set-up: ``[{"Dp", "load_g", "measured", "predicted" (mm or None), "locks", "yields"}]``.
     ``predicted`` is ``None`` where no equilibrium continues from the unloaded shape."""
     g = np.asarray(SETUPS[setup][1])
-    out = []
-    for D, grams, meas in rows if rows is not None else cases():
+    rows = list(rows if rows is not None else cases())
+    by_Dp: dict[float, list] = {}
+    for row in rows:
+        by_Dp.setdefault(row[0], []).append(row)
+    done = {}
+    for D, group in by_Dp.items():
+        group = sorted(group, key=lambda r: r[1])  # lightest first: each load continues from the last
         try:
-            lc = load_case(segment, outer, inner, D_p=D, force=tuple(grams * G_N_PER_GRAM * g), held=held,
-                           gravity=tuple(g), adjust=adjust)
+            cases_ = load_series(segment, outer, inner, D_p=D, held=held, gravity=tuple(g), adjust=adjust,
+                                 loads=[(tuple(grams * G_N_PER_GRAM * g), (0.0, 0.0, 0.0)) for _D, grams, _m in group])
         except CatrFabError:
+            cases_ = _one_by_one(segment, outer, inner, D, group, g, held, adjust)
+        for (_D, grams, _m), lc in zip(group, cases_):
+            done[(D, grams)] = lc
+    out = []
+    for D, grams, meas in rows:
+        lc = done[(D, grams)]
+        if lc is None:
             out.append({"Dp": D, "load_g": grams, "measured": meas, "predicted": None, "locks": None, "yields": None})
             continue
         out.append({"Dp": D, "load_g": grams, "measured": meas, "predicted": lc["deviation"],
                     "locks": [d for d, lk in lc["locks"].items() if lk["engaged"]],
                     "yields": any(s["yields"] for s in lc["strain"].values()),
                     "strain": max(s["peak"] for s in lc["strain"].values()), "N": lc["N"]})
+    return out
+
+
+def _one_by_one(segment, outer, inner, D, group, g, held, adjust):
+    """Each load alone, ``None`` where its branch ends before the load (a limit point)."""
+    out = []
+    for _D, grams, _m in group:
+        try:
+            out.append(load_case(segment, outer, inner, D_p=D, force=tuple(grams * G_N_PER_GRAM * g), held=held,
+                                 gravity=tuple(g), adjust=adjust))
+        except CatrFabError:
+            out.append(None)
     return out
 
 
