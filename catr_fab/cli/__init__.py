@@ -31,7 +31,7 @@ class _Parser(argparse.ArgumentParser):
 
 def _parser() -> argparse.ArgumentParser:
     from catr_fab.cli import analyse, build, drawing, fabrication, job, kinematics, mesh, optimise, step, sweep
-    from catr_fab.cli import load as load_cmd, stiffness
+    from catr_fab.cli import calibrate, load as load_cmd, stiffness
 
     p = _Parser(prog="catr-fab", description=(
         "Turn a coaxial antagonistic tubular robot (CATR) design into laser-cut files, meshes and "
@@ -39,7 +39,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"catr-fab {version()}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for module in (build, analyse, fabrication, drawing, mesh, kinematics, optimise, job, sweep, step, stiffness,
-                   load_cmd):
+                   load_cmd, calibrate):
         module.register(sub)
     return p
 

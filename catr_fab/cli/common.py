@@ -7,7 +7,7 @@ import contextlib
 import sys
 from pathlib import Path
 
-__all__ = ["version", "load", "emit_json", "output_dir", "length_bounds", "check_chord", "design_arg",
+__all__ = ["version", "load", "emit_json", "output_dir", "length_bounds", "check_chord", "design_arg", "fe_args",
            "progress_bar", "ProgressTasks", "quiet_run"]
 
 
@@ -15,6 +15,14 @@ def design_arg(sp) -> None:
     """The optional ``DESIGN`` positional argument of a command."""
     sp.add_argument("design", nargs="?", metavar="DESIGN",
                     help="design TOML file (default: the embedded paper-dual-segment design)")
+
+
+def fe_args(sp, what: str = "the section stiffness") -> None:
+    """``--level``, ``--cache`` and ``--no-cache``: where the FE records of a command come from."""
+    sp.add_argument("--level", choices=("coarse", "default", "fine"), default="default",
+                    help=f"FE mesh level of {what} (default: default)")
+    sp.add_argument("--cache", metavar="DIR", help="stiffness cache folder (default $CATR_FAB_CACHE/stiffness)")
+    sp.add_argument("--no-cache", action="store_true", help="solve the FE without reading or writing the cache")
 
 
 def version() -> str:

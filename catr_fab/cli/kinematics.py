@@ -32,6 +32,15 @@ def limited_model(robot, limit: str):
     return RobotModel.from_design(robot).with_elastic(strokes, limit)
 
 
+def _calibration(args):
+    """The ``--calibration`` overlay (docs/calibration.md §4), or ``None``."""
+    if not getattr(args, "calibration", None):
+        return None
+    from catr_fab.io.calibration_toml import load_calibration
+
+    return load_calibration(args.calibration)
+
+
 def cmd_fk(args) -> int:
     from catr_fab.io.csvio import read_columns
     from catr_fab.kinematics.fk import forward
@@ -41,16 +50,23 @@ def cmd_fk(args) -> int:
     robot = load(args)
     columns = ACTUATION_COLUMNS[: 3 * len(robot.segments)]
     cols = read_columns(args.inputs, columns, bounds=length_bounds(columns))   # bad input before any FE
+    cal = _calibration(args)
     model = limited_model(robot, args.limit)
     import numpy as np
 
     A = np.column_stack([cols[c] for c in model.columns])
+    if cal is not None:
+        model = cal.apply(model)
     poses = forward(model, A)
+    positions, directions = poses.positions, poses.directions
+    if cal is not None:  # the robot base turned by the first segment's tilt (docs/calibration.md §2)
+        R0 = cal.base_rotation(model)
+        positions, directions = positions @ R0.T, directions @ R0.T
     yields = [None] * len(A) if poses.yields is None else [bool(y) for y in poses.yields]
     rows = [
         {"x": float(p[0]), "y": float(p[1]), "z": float(p[2]),
          "nx": float(n[0]), "ny": float(n[1]), "nz": float(n[2]), "locked": bool(lk), "yields": y}
-        for p, n, lk, y in zip(poses.positions, poses.directions, poses.locked, yields)
+        for p, n, lk, y in zip(positions, directions, poses.locked, yields)
     ]
     locked = [k for k, r in enumerate(rows) if r["locked"]]
     if locked:
@@ -90,7 +106,13 @@ def cmd_ik(args) -> int:
     P = np.column_stack([cols[c] for c in ("x", "y", "z")])
     N = np.column_stack([cols[c] for c in ("nx", "ny", "nz")]) if "nx" in cols else None
     check_targets(RobotModel.from_design(robot), P, N)   # bad targets before any FE
+    cal = _calibration(args)
     model = limited_model(robot, args.limit)
+    if cal is not None:  # targets into the calibrated model's base frame (docs/calibration.md §2)
+        model = cal.apply(model)
+        R0 = cal.base_rotation(model)
+        P = P @ R0
+        N = None if N is None else N @ R0
     import time
 
     t0 = time.perf_counter()
@@ -134,6 +156,11 @@ def cmd_verify(args) -> int:
     model = RobotModel.from_design(robot)
     if not args.measured and not args.write_expected:
         raise InputError("verify needs --measured CSV and/or --write-expected CSV")
+    cal = _calibration(args)
+    frames = None
+    if cal is not None:  # calibrated lever and length; each sweep in its segment's tilted frame
+        model = cal.apply(model)
+        frames = cal.frames(model)
     from catr_fab.io.paths import output_file
 
     expected = output_file(args.write_expected, "--write-expected") if args.write_expected else None
@@ -145,12 +172,12 @@ def cmd_verify(args) -> int:
         columns = SWEEP_COLUMNS + tuple(model.columns)
         measured = read_columns(args.measured, SWEEP_COLUMNS, tuple(model.columns), extra=(LOCKED_COLUMN,),
                                 bounds=length_bounds(columns))
-        result = compare(model, measured)
+        result = compare(model, measured, frames=frames)
     if expected is not None:
         from catr_fab.io.atomic import write_text
         from catr_fab.io.csvio import write_rows
 
-        header, rows = expected_rows(model)
+        header, rows = expected_rows(model, frames=frames)
         write_text(expected, write_rows(header, rows))
         if result is None:
             sys.stdout.write(f"wrote {expected} ({len(rows)} rows)\n")
@@ -172,6 +199,12 @@ def _limit_arg(sp) -> None:
                          "of a design, then cached); lock, the locks alone (docs/stiffness.md §7)")
 
 
+def _calibration_arg(sp, tilt: str) -> None:
+    sp.add_argument("--calibration", metavar="FILE",
+                    help="a calibration overlay from catr-fab calibrate: each segment's d_o and d_i × lever_scale, "
+                         f"L + length_offset (the locks keep their D_p); {tilt} (docs/calibration.md)")
+
+
 def register(sub) -> None:
     """Add this module's subcommands to the parser."""
     sp = sub.add_parser("fk", help="forward kinematics of actuation rows")
@@ -179,6 +212,8 @@ def register(sub) -> None:
     sp.add_argument("--inputs", required=True, metavar="CSV",
                     help="CSV with columns q_p,Dp_p,thetaM_p[,q_d,Dp_d,thetaM_d] (mm, rad)")
     _limit_arg(sp)
+    _calibration_arg(sp, "the poses turned by the first segment's base_tilt (the robot base); "
+                         "the distal base_tilt is not applied")
     sp.add_argument("--json", action="store_true",
                     help="JSON {limit, elastic_stroke, poses: [{x,y,z,nx,ny,nz,locked,yields}]}")
     sp.set_defaults(func=cmd_fk)
@@ -192,6 +227,8 @@ def register(sub) -> None:
     sp.add_argument("--path", action="store_true",
                     help="treat the rows as a path: each target warm-starts from the previous solution")
     _limit_arg(sp)
+    _calibration_arg(sp, "the targets read in the frame of the first segment's base_tilt (the robot base); "
+                         "the distal base_tilt is not applied")
     sp.add_argument("--json", action="store_true",
                     help="JSON {method, solutions: [{q_p..thetaM_d, position_error, direction_error, seconds}]}")
     sp.set_defaults(func=cmd_ik)
@@ -203,6 +240,7 @@ def register(sub) -> None:
                          "tip in the segment's base frame (mm)")
     sp.add_argument("--write-expected", metavar="CSV",
                     help="write the expected sweep (every segment, exact inputs) to this CSV")
+    _calibration_arg(sp, "each segment's expected sweep tips turned by its own base_tilt")
     sp.add_argument("--json", action="store_true",
                     help="JSON {segments: [{name, mean_error, max_error, error_percent_of_length}]}")
     sp.set_defaults(func=cmd_verify)

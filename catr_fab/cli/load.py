@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import sys
 
-from catr_fab.cli.common import design_arg, emit_json, load, progress_bar, quiet_run
+from catr_fab.cli.common import design_arg, emit_json, fe_args, load, progress_bar, quiet_run
 
 __all__ = ["register", "cmd_load", "parse_vector"]
 
@@ -127,10 +127,7 @@ def register(sub) -> None:
     sp.add_argument("--gravity", metavar="GX,GY,GZ",
                     help="the tubes' own weight along this vector in units of g, e.g. -1,0,0 (default: none)")
     sp.add_argument("--calibration", metavar="FILE", help="a calibration overlay from catr-fab calibrate")
-    sp.add_argument("--level", choices=("coarse", "default", "fine"), default="default",
-                    help="FE mesh level of the section stiffness (default: default)")
-    sp.add_argument("--cache", metavar="DIR", help="stiffness cache folder (default $CATR_FAB_CACHE/stiffness)")
-    sp.add_argument("--no-cache", action="store_true", help="solve the FE without reading or writing the cache")
+    fe_args(sp)
     sp.add_argument("--json", action="store_true", help="print the load case as JSON")
     sp.add_argument("--quiet", action="store_true", help="no progress bar")
     sp.set_defaults(func=cmd_load)

@@ -17,8 +17,11 @@ __all__ = ["read_columns", "write_rows"]
 
 def read_columns(path: str | Path, required: tuple[str, ...], optional: tuple[str, ...] = (),
                  extra: tuple[str, ...] = (),
-                 bounds: Mapping[str, tuple[float, str]] | None = None) -> dict[str, np.ndarray]:
+                 bounds: Mapping[str, tuple[float, str]] | None = None,
+                 strings: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
     """Read a headed numeric CSV and return ``{column: (m,) float array}``.
+
+    ``strings`` names columns (among the others) kept as stripped strings, ``(m,)`` object arrays.
 
     ``optional`` columns come all together or not at all; each ``extra`` column may be present
     or absent on its own.  ``bounds`` maps a column to ``(limit, unit)``: a value beyond
@@ -60,6 +63,11 @@ def read_columns(path: str | Path, required: tuple[str, ...], optional: tuple[st
         if len(row) != len(header):
             raise InputError(f"{p}: line {k} has {len(row)} fields, the header has {len(header)}")
         for h, cell in zip(header, row):
+            if h in strings:
+                if not cell.strip():
+                    raise InputError(f"{p}: line {k}, column {h}: empty")
+                out[h].append(cell.strip())
+                continue
             try:
                 value = float(cell)
             except ValueError:
@@ -71,7 +79,7 @@ def read_columns(path: str | Path, required: tuple[str, ...], optional: tuple[st
                 raise InputError(f"{p}: line {k}, column {h} = {cell.strip()} {unit}: beyond ±{limit:g} {unit}, "
                                  "the plausible range (catr_fab.design.limits)")
             out[h].append(value)
-    return {h: np.asarray(v, dtype=float) for h, v in out.items()}
+    return {h: np.asarray(v, dtype=object if h in strings else float) for h, v in out.items()}
 
 
 def write_rows(header: list[str], rows) -> str:

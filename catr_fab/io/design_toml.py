@@ -23,7 +23,7 @@ from catr_fab.design.model import MATERIALS, Material, Robot, Rules, Segment, Sl
 from catr_fab.io.textfile import read_user_text
 from catr_fab.errors import DesignError
 
-__all__ = ["load_design", "loads_design", "default_design_text", "DEFAULT_DESIGN_NAME", "dumps_design"]
+__all__ = ["load_design", "loads_design", "default_design_text", "DEFAULT_DESIGN_NAME", "dumps_design", "toml_value"]
 
 DEFAULT_DESIGN_NAME = "paper-dual-segment"
 
@@ -315,6 +315,10 @@ def _toml_value(value: Any) -> str:
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     raise TypeError(type(value))
+
+
+#: A value (bool, int, float, str or a list of them) as TOML text, for the other TOML writers.
+toml_value = _toml_value
 
 
 def dumps_design(robot: Robot) -> str:

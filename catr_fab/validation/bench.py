@@ -120,11 +120,12 @@ class Sweep:
     locked: np.ndarray
 
 
-def sweep(model: RobotModel, segment: int, peak: float = 2.0, step: float = 0.1) -> Sweep:
+def sweep(model: RobotModel, segment: int, peak: float = 2.0, step: float = 0.1, frame=None) -> Sweep:
     """The sweep of one segment with its saturated tips and ``locked`` flags (docs/model.md §7).
 
     ``tips`` are Eq. 5 in the segment's own base frame (see the module docstring), with ``D_p``
-    saturated at the segment's locks (docs/model.md §3.4).
+    saturated at the segment's locks (docs/model.md §3.4); ``frame`` (3, 3), a calibrated tilt of
+    that frame (docs/calibration.md §2), turns them: ``tips @ frame.T``.
     """
     if not 0 <= segment < len(model.segments):
         raise InputError(f"segment index {segment} is not in 0..{len(model.segments) - 1}")
@@ -139,6 +140,8 @@ def sweep(model: RobotModel, segment: int, peak: float = 2.0, step: float = 0.1)
     theta_M = A[0, 3 * segment + 2]
     D_bent, locked = saturate(D, s.Dp_pull, s.Dp_push)
     tips = tip_position(D_bent, theta_M, s.d_o, s.d_i, s.L)
+    if frame is not None:
+        tips = tips @ np.asarray(frame, dtype=float).T
     return Sweep(A, D, tips, locked)
 
 
@@ -148,28 +151,30 @@ def expected_sweep(model: RobotModel, segment: int, peak: float = 2.0, step: flo
     return sw.A, sw.Dp, sw.tips
 
 
-def expected_rows(model: RobotModel, segments=None, peak: float = 2.0, step: float = 0.1):
+def expected_rows(model: RobotModel, segments=None, peak: float = 2.0, step: float = 0.1, frames=None):
     """Header and rows of the expected-sweep CSV for ``segments`` (default: all), in order.
 
     Columns :data:`SWEEP_COLUMNS`, the model's actuation columns, then :data:`LOCKED_COLUMN`
-    (``"1"`` / ``"0"``).
+    (``"1"`` / ``"0"``).  ``frames``: ``{segment index: (3, 3)}`` tilts of :func:`sweep`.
     """
     header = list(SWEEP_COLUMNS) + list(model.columns) + [LOCKED_COLUMN]
     rows = []
     for j in range(len(model.segments)) if segments is None else segments:
-        sw = sweep(model, j, peak, step)
+        sw = sweep(model, j, peak, step, (frames or {}).get(j))
         for a, d, p, lk in zip(sw.A, sw.Dp, sw.tips, sw.locked):
             rows.append([str(j), float(d), *map(float, p), *map(float, a), "1" if lk else "0"])
     return header, rows
 
 
-def compare(model: RobotModel, measured: dict, peak: float = 2.0, step: float = 0.1) -> dict:
+def compare(model: RobotModel, measured: dict, peak: float = 2.0, step: float = 0.1, frames=None) -> dict:
     """Measured vs model tip positions of the sweep (docs/model.md §8 ``verify`` keys).
 
     Parameters
     ----------
     measured : ``{column: (r,) array}`` with at least :data:`SWEEP_COLUMNS` (as returned by
         :func:`catr_fab.io.csvio.read_columns`); actuation columns are checked when present.
+    frames : ``{segment index: (3, 3)}``, calibrated tilts of each segment's base frame
+        (:func:`sweep`); ``None`` compares in the model's frames.
 
     Returns
     -------
@@ -199,7 +204,7 @@ def compare(model: RobotModel, measured: dict, peak: float = 2.0, step: float = 
     for j in sorted(set(int(v) for v in seg)):
         rows = np.flatnonzero(seg == j)
         s = model.segments[j]
-        sw = sweep(model, j, peak, step)
+        sw = sweep(model, j, peak, step, (frames or {}).get(j))
         A, D, tips = sw.A, sw.Dp, sw.tips
         if rows.size != D.size:
             raise InputError(f"segment {j} ({s.name}): {rows.size} measured rows, the sweep has {D.size} "
