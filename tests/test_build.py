@@ -142,11 +142,12 @@ def test_the_layout_keeps_linked_stages_together_and_balances_the_rest():
 
 def test_a_cold_stiffness_cache_gives_the_solves_a_process_of_their_own():
     """With the FE to solve (its cold cost, 16 CPU s), the stiffness stage is alone in its process
-    and the stages that shared it move beside the figures; warm, it shares one as before."""
+    with the loads stage that reads it, and the stages that shared it move beside the figures;
+    warm, it shares one as before."""
     from catr_fab.pipeline.layout import plan
 
-    cold = plan(build.STAGES, 2, {"stiffness_cold": True})
-    assert [[s.name for s in p] for p in cold.away] == [["stiffness"]]
+    cold = plan(build.STAGES, 2, {"stiffness_cold": True, "loads_cold": True})
+    assert [[s.name for s in p] for p in cold.away] == [["stiffness", "loads"]]
     warm = plan(build.STAGES, 2, {"stiffness_cold": False})
     assert any("stiffness" in [s.name for s in p] and len(p) > 1 for p in (warm.home, *warm.away))
 

@@ -127,7 +127,7 @@ def _pose(state: rod.RodState) -> dict:
 
 def load_case(segment: Segment, outer: dict, inner: dict, *, D_p: float, theta_M: float = 0.0,
               force=(0.0, 0.0, 0.0), moment=(0.0, 0.0, 0.0), held: str = "position", gravity=None,
-              adjust: Adjust = Adjust()) -> dict:
+              adjust: Adjust = Adjust(), warm: dict | None = None) -> dict:
     """One load case on one segment in its own base frame (docs/model.md §3.7).
 
     ``force`` (N) and ``moment`` (N mm, about the tip axis point) are dead loads at the tip;
@@ -136,24 +136,34 @@ def load_case(segment: Segment, outer: dict, inner: dict, *, D_p: float, theta_M
     (it holds the unloaded pair force).  Returns plain data: ``free`` and ``loaded`` tip poses,
     ``deviation`` (mm), ``compliance`` (6×6, mm/N, mm/(N mm), rad/N, rad/(N mm)), ``strain`` per
     tube, ``locks`` engaged, the pair force ``N_free``/``N`` (N) and the base reaction.
+    ``warm``: see :func:`load_series`.
     """
     return load_series(segment, outer, inner, D_p=D_p, theta_M=theta_M, loads=[(force, moment)], held=held,
-                       gravity=gravity, adjust=adjust)[0]
+                       gravity=gravity, adjust=adjust, warm=warm)[0]
 
 
 def load_series(segment: Segment, outer: dict, inner: dict, *, D_p: float, loads, theta_M: float = 0.0,
-                held: str = "position", gravity=None, adjust: Adjust = Adjust()) -> list[dict]:
+                held: str = "position", gravity=None, adjust: Adjust = Adjust(), warm: dict | None = None) -> list[dict]:
     """:func:`load_case` for each ``(force, moment)`` of ``loads`` at one actuation, each continued
     from the one before (the first from the free state): a growing load follows its branch at
-    the cost of one continuation step per load."""
+    the cost of one continuation step per load.
+
+    ``warm``: a dict this call reads and fills with the solved unknowns (``"free"``, ``"loaded"``),
+    for a later call on a nearby section (a fit changing a stiffness factor): Newton then starts
+    from them, and falls back to continuation when it does not converge."""
     sec = section(segment, outer, inner, adjust, gravity is not None)
-    free = rod.solve([sec], [rod.Actuation(D_p, theta_M)], gravity=gravity)
+    warm = {} if warm is None else warm
+    free = rod.solve([sec], [rod.Actuation(D_p, theta_M)], gravity=gravity, guess=warm.get("free"))
     act = rod.Actuation(D_p, theta_M, held=held, N=free.N[0] if held == "force" else None)
-    out, prev = [], free
-    for force, moment in loads:
-        loaded = rod.solve([sec], [act], force=force, moment=moment, gravity=gravity, start=prev)
+    out, prev, xs = [], free, []
+    old = warm.get("loaded") or []
+    for k, (force, moment) in enumerate(loads):
+        guess = old[k] if k < len(old) else None
+        loaded = rod.solve([sec], [act], force=force, moment=moment, gravity=gravity, start=prev, guess=guess)
         prev = loaded
+        xs.append(loaded.x)
         out.append(_case(segment, outer, inner, sec, free, loaded, D_p, theta_M, force, moment, held, gravity))
+    warm["free"], warm["loaded"] = free.x, xs
     return out
 
 

@@ -79,8 +79,9 @@ STAGES: list[Stage] = [
     Stage("tolerance", stage_tolerance, writes=("tolerance",), cost=0.4),
     # cold: the four tubes of the paper design, 16 CPU seconds (benchmarks/README.md, "Finite elements")
     Stage("stiffness", stage_stiffness, writes=("stiffness",), cost=0.3, cold_cost=16.0),
-    # joins the stiffness group (it reads its records); cold: the rod's Table IV set-ups and sweeps
-    Stage("loads", stage_loads, reads=("stiffness",), writes=("loads",), cost=0.05, cold_cost=9.0),
+    # joins the stiffness group (it reads its records); cold: the rod's sweeps, Table IV set-ups and their
+    # calibrations, 20 CPU s (benchmarks/README.md "Rod load cases")
+    Stage("loads", stage_loads, reads=("stiffness",), writes=("loads",), cost=0.05, cold_cost=20.0),
     Stage("optimise", stage_optimise, writes=("optimise",), cost=1.0),
     Stage("verification", stage_verification, writes=("verification", "workspace", "workspace_points", "statics"),
           cost=0.45),

@@ -4,7 +4,8 @@ For each segment, over its reachable ``D_p`` (the locks within the stroke), the 
 compliance of the rod of docs/model.md §3.7 with the actuator held in position and in force,
 split into the bending plane (normal and axial) and across it (lateral).  When the first segment
 is the paper's proximal one, Table IV under every set-up of
-:mod:`catr_fab.validation.table_iv_rod`.  The section stiffness is the ``stiffness`` stage's.
+:mod:`catr_fab.validation.table_iv_rod`, and each set-up calibrated on the 20 g rows with the
+30 and 40 g rows held out (:mod:`catr_fab.validation.table_iv_calibration`, docs/calibration.md).  The section stiffness is the ``stiffness`` stage's.
 
 The rod solves take seconds (the Table IV set-ups most of them), so the JSON text is kept in
 ``$CATR_FAB_CACHE/loads`` by its arguments and the package's code
@@ -71,9 +72,13 @@ def _loads_text(robot, records: dict, table_iv: bool) -> str:
     first = robot.segments[0]
     pair = [records.get(f"{first.name}-{w}") for w in ("outer", "inner")]
     if table_iv and None not in pair:
-        out["table_iv"] = {"segment": first.name, "setups": setups(first, *pair),
+        from catr_fab.validation.table_iv_calibration import table_iv_calibration
+
+        cols = setups(first, *pair)
+        out["table_iv"] = {"segment": first.name, "setups": cols,
                            "note": ("no fitting: FE section stiffness; the paper does not state its set-up, so "
-                                    "every reading is shown")}
+                                    "every reading is shown"),
+                           "calibration": table_iv_calibration(first, *pair, frictionless=cols)}
     return json_text(out)
 
 

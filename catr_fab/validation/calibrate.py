@@ -371,17 +371,19 @@ def check_loads(segment, rows, where=None) -> None:
             raise InputError(f"{at}: direction = {d!r}: expected one of {', '.join(DIRECTIONS)}")
 
 
-def predict_loads(segment, outer: dict, inner: dict, rows, adjust: Adjust = Adjust()) -> list[float | None]:
+def predict_loads(segment, outer: dict, inner: dict, rows, adjust: Adjust = Adjust(),
+                  warm: list | None = None) -> list[float | None]:
     """The rod's deviation (mm) for each row ``(D_p mm, load N, direction)`` (more fields are
     ignored): actuator held in position, the tubes' weight along the load; ``None`` where no
-    equilibrium continues from the unloaded shape."""
+    equilibrium continues from the unloaded shape.  ``warm``: one dict per row kept between
+    calls with nearby ``adjust`` (:func:`catr_fab.physics.loading.load_series`)."""
     out = []
-    for row in rows:
+    for k, row in enumerate(rows):
         D, load_N, direction = row[0], row[1], row[2]
         g = load_vector(direction)
         try:
             lc = load_case(segment, outer, inner, D_p=float(D), force=tuple(float(load_N) * c for c in g),
-                           held="position", gravity=g, adjust=adjust)
+                           held="position", gravity=g, adjust=adjust, warm=None if warm is None else warm[k])
         except CatrFabError as exc:
             if isinstance(exc, InputError):
                 raise
@@ -400,11 +402,12 @@ def fit_factor(segment, outer, inner, rows, adjust: Adjust, name: str):
     away from it (the deviation of a hanging tip stays below that)."""
     penalty = float(segment.length)
     cache = {}
+    warm = [{} for _ in rows]  # each row's last solution: the next factor's Newton starts there
 
     def dev(c):
         key = round(float(c), 15)
         if key not in cache:
-            cache[key] = predict_loads(segment, outer, inner, rows, replace(adjust, **{name: float(c)}))
+            cache[key] = predict_loads(segment, outer, inner, rows, replace(adjust, **{name: float(c)}), warm)
         return cache[key]
 
     meas = np.array([r[3] for r in rows], float)

@@ -88,9 +88,23 @@ def _rms(rows) -> float | None:
     return float(np.sqrt(np.mean([(r["predicted"] - r["measured"]) ** 2 for r in rows])))
 
 
+def _trend(rows) -> int:
+    """How many loads see the deviation change from the smallest ``D_p`` to the largest the way
+    the bench's did (it fell at every load: "larger bending angle presents better load-against
+    capability")."""
+    match = 0
+    for grams in sorted({r["load_g"] for r in rows}):
+        at = sorted((r for r in rows if r["load_g"] == grams), key=lambda r: r["Dp"])
+        if at[0]["predicted"] is None or at[-1]["predicted"] is None:
+            continue
+        match += (at[-1]["predicted"] - at[0]["predicted"]) * (at[-1]["measured"] - at[0]["measured"]) > 0
+    return int(match)
+
+
 def setups(segment: Segment, outer: dict, inner: dict) -> list[dict]:
-    """Every set-up × held mode: ``[{"setup", "description", "held", "rows", "rms", "ratio"}]``;
-    ``ratio`` is the mean of predicted over measured (how far from the bench, as a factor)."""
+    """Every set-up × held mode: ``[{"setup", "description", "held", "rows", "rms", "ratio", ...}]``;
+    ``ratio`` is the mean of predicted over measured (how far from the bench, as a factor) and
+    ``trend`` how many of the three loads change with ``D_p`` as the bench's did."""
     out = []
     for name, (desc, _g) in SETUPS.items():
         for held in HELD:
@@ -100,6 +114,6 @@ def setups(segment: Segment, outer: dict, inner: dict) -> list[dict]:
             out.append({"setup": name, "description": desc, "held": held, "rows": rows, "rms": _rms(rows),
                         "ratio": ratio, "ratio_range": [min(r["predicted"] / r["measured"] for r in ok),
                                                         max(r["predicted"] / r["measured"] for r in ok)] if ok else None,
-                        "locks_engaged": sum(1 for r in ok if r["locks"]),
+                        "locks_engaged": sum(1 for r in ok if r["locks"]), "trend": _trend(rows),
                         "yields": sum(1 for r in ok if r["yields"])})
     return out
