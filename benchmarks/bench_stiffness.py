@@ -42,6 +42,8 @@ hwm = next(int(l.split()[1]) for l in open("/proc/self/status") if l.startswith(
 print(json.dumps({"tube": tube_json(rec), "seconds": seconds, "peak_MB": hwm / 1024}))
 """
 
+from catr_fab.pipeline.fe_worker import THREAD_ENV  # noqa: E402 - the solving processes' thread limit
+
 TUBES = ("proximal-outer", "proximal-inner", "distal-outer", "distal-inner")
 
 
@@ -80,7 +82,7 @@ def main(argv=None) -> int:
     for name in args.tube or TUBES:
         load = _loadavg()
         out = subprocess.run([sys.executable, "-c", CHILD, args.level, name, str(meshes)], check=True,
-                             capture_output=True, text=True).stdout
+                             capture_output=True, text=True, env={**os.environ, **THREAD_ENV}).stdout
         r = json.loads(out.strip().splitlines()[-1])
         t = r["tube"]
         lv = t["levels"]

@@ -63,8 +63,9 @@ class _Worker:
         import sys
 
         import catr_fab
+        from catr_fab.pipeline.fe_worker import THREAD_ENV
 
-        env = dict(os.environ)
+        env = {**os.environ, **THREAD_ENV}
         # the child imports the same catr_fab as this process, installed or not
         root = str(Path(catr_fab.__file__).resolve().parents[1])
         env["PYTHONPATH"] = os.pathsep.join([root] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))

@@ -18,7 +18,16 @@ import os
 import pickle
 import sys
 
-__all__ = ["solve", "main"]
+__all__ = ["THREAD_ENV", "solve", "main"]
+
+#: Environment of a solving process, set before it starts (libgomp reads it once, when it loads).
+#: CHOLMOD 3 (SuiteSparse 5) asks for four OpenMP threads in the scatter loops of its
+#: supernodal factorisation (``num_threads(CHOLMOD_OMP_NUM_THREADS)``), which overrides the
+#: ``omp_set_num_threads(1)`` of :func:`threadpoolctl.threadpool_limits`; only the thread limit
+#: caps it.  Without it each factorisation woke three threads per supernode: on the proximal
+#: outer tube 267k context switches, 0.6 s of system time per factorisation and 1.7 s instead of
+#: 0.85 s.  The loops copy and scatter, so the factor is the same to the bit.
+THREAD_ENV = {"OMP_THREAD_LIMIT": "1"}
 
 
 def solve(job) -> dict:
@@ -29,7 +38,8 @@ def solve(job) -> dict:
     waits: two solving processes on two cores then spent 9 s of system time in a 13 s run, and
     with one thread each the same run took 11 s (benchmarks/README.md, "Finite elements").  One
     thread also makes the record the same to the bit on any machine: a threaded BLAS sums in an
-    order that depends on its number of threads, which moved the last digits.
+    order that depends on its number of threads, which moved the last digits.  CHOLMOD's own
+    OpenMP loops are held to one thread by :data:`THREAD_ENV`, which the caller sets.
     """
     import sksparse.cholmod  # noqa: F401 - loaded first: the limits reach only the libraries already loaded
     from threadpoolctl import threadpool_limits
