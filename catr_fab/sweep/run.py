@@ -236,6 +236,7 @@ def _payloads(plan: Plan) -> list:
 
 def _run_local(plan: Plan, payloads: list, mode: str, progress) -> list[ChunkResult]:
     import dask
+    import dask.threaded
     from dask.callbacks import Callback
 
     n = plan.n_chunks
@@ -251,16 +252,21 @@ def _run_local(plan: Plan, payloads: list, mode: str, progress) -> list[ChunkRes
                 done[0] += 1
                 progress(done[0], n)
 
+    # The scheduler is passed as its function, not its name: given a name, dask imports
+    # ``distributed`` (0.4 s of a build's CPU) only to ask whether a client is current, and then
+    # runs the same function.
     if mode != "threads":
+        import dask.multiprocessing
+
         with _Progress():
-            return list(dask.compute(*tasks, scheduler=mode, num_workers=os.cpu_count() or 1))
+            return list(dask.compute(*tasks, scheduler=dask.multiprocessing.get, num_workers=os.cpu_count() or 1))
     # A thread pool of our own for each run: dask keeps its threaded scheduler's pool per thread
     # for the life of the process, and a process forked after one run (the build's stages) would
     # inherit that pool without its threads and wait on it for ever.
     from concurrent.futures import ThreadPoolExecutor
 
     with ThreadPoolExecutor(os.cpu_count() or 1) as pool, _Progress():
-        return list(dask.compute(*tasks, scheduler="threads", pool=pool))
+        return list(dask.compute(*tasks, scheduler=dask.threaded.get, pool=pool))
 
 
 def _run_distributed(plan: Plan, payloads: list, address: str, progress, timeout: float) -> list[ChunkResult]:
