@@ -443,8 +443,8 @@ def stage_ik(ctx: BuildContext) -> list[Path]:
     return [path]
 
 
-#: Report parts drawn at the end, from stages that may run in other processes (cheap: tables and inline SVG).
-LATE_PARTS = ("mesh", "optimise", "job", "tolerance", "stiffness", "view")
+#: Report parts drawn at the end, from stages that may run elsewhere (cheap; not the tolerance figure).
+LATE_PARTS = ("mesh", "optimise", "job", "stiffness", "view")
 
 
 def stage_report_parts(ctx: BuildContext) -> list[Path]:

@@ -9,6 +9,7 @@ inlined with its vendored library, and the page's Content-Security-Policy forbid
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from importlib import resources
@@ -244,8 +245,11 @@ PARTS = {
 
 
 def report_parts(result: "BuildResult", names) -> dict:
-    """Draw the named :data:`PARTS` now (the build does this while the meshes are built)."""
-    return {name: PARTS[name](result) for name in names}
+    """Draw the named :data:`PARTS` now (the build does this while the meshes are built), and
+    compile the template, so that the report at the end of the build only renders."""
+    parts = {name: PARTS[name](result) for name in names}
+    _template()
+    return parts
 
 
 def report_context(result: "BuildResult") -> dict:
@@ -278,12 +282,18 @@ def report_context(result: "BuildResult") -> dict:
     }
 
 
-def render_report(result: "BuildResult") -> str:
-    """The report of a build as one self-contained HTML string."""
+@functools.lru_cache(maxsize=1)
+def _template():
+    """The report's jinja2 template, compiled once per process (0.15 s of CPU on its 37 kB)."""
     import jinja2
 
     template_text = resources.files("catr_fab.report").joinpath("report.html.j2").read_text("utf-8")
     env = jinja2.Environment(autoescape=jinja2.select_autoescape(default=True), undefined=jinja2.StrictUndefined,
                              trim_blocks=True, lstrip_blocks=True)
     env.filters["f"] = lambda x, fmt=".4g": "—" if x is None else format(x, fmt)
-    return env.from_string(template_text).render(**report_context(result))
+    return env.from_string(template_text)
+
+
+def render_report(result: "BuildResult") -> str:
+    """The report of a build as one self-contained HTML string."""
+    return _template().render(**report_context(result))
