@@ -93,8 +93,12 @@ class _Worker:
         self.proc.wait()
 
 
-def _solve_all(jobs: list, workers: int, progress=None):
+def _solve_all(jobs: list, workers: int, progress=None, finished=None, meanwhile=None):
     """Yield ``(job, record)`` for every job, in the order of ``jobs``.
+
+    ``finished(job, record)`` is called as each job is answered (the cache is written then, while
+    the other tubes are still being solved); ``meanwhile()`` once every job is handed out, in this
+    thread, which otherwise only waits.
 
     The tubes are solved side by side, up to ``workers`` at a time, each job in one of ``workers``
     fresh interpreters (:mod:`catr_fab.pipeline.fe_worker`, which says why not ``multiprocessing``):
@@ -123,9 +127,13 @@ def _solve_all(jobs: list, workers: int, progress=None):
     try:
         with ThreadPoolExecutor(len(procs)) as pool:
             futures = [pool.submit(run, job) for job in jobs]
+            if meanwhile is not None:
+                meanwhile()
             for fut in as_completed(futures):
                 job = jobs[futures.index(fut)]
-                fut.result()
+                rec = fut.result()
+                if finished is not None:
+                    finished(job, rec)
                 if progress is not None:
                     progress(job[0], job[5], job[5])
             records = [f.result() for f in futures]
@@ -142,8 +150,9 @@ def _workers(workers) -> int:
 
 
 def _records(jobs: list, level: str, kind: str, meshes: int, cache_dir, progress, solve: bool,
-             workers) -> dict[str, dict | None]:
-    """Per job ``(name, tube, length)``: the record from the cache, else solved (side by side) and cached."""
+             workers, meanwhile=None) -> dict[str, dict | None]:
+    """Per job ``(name, tube, length)``: the record from the cache, else solved (side by side) and cached
+    (``meanwhile``: see :func:`_solve_all`)."""
     folder = _folder(cache_dir)
     out: dict[str, dict | None] = {}
     todo = []
@@ -159,9 +168,12 @@ def _records(jobs: list, level: str, kind: str, meshes: int, cache_dir, progress
         out[name] = rec
     # largest tube first: the processes finish together more nearly
     todo.sort(key=lambda job: -job[1].od)
-    for job, rec in _solve_all(todo, _workers(workers), progress):
-        name, tube, length = job[:3]
-        _store(folder, tube, length, level, kind, meshes, rec)
+
+    def store(job, rec):
+        _store(folder, job[1], job[2], level, kind, meshes, rec)
+
+    for job, rec in _solve_all(todo, _workers(workers), progress, store, meanwhile):
+        name = job[0]
         rec["cached"] = False
         out[name] = rec
     return out
@@ -199,16 +211,18 @@ def _selected(robot: Robot, tubes):
 
 
 def stiffness_records(robot: Robot, level: str = "default", cache_dir=None, progress=None, tubes=None,
-                      kind: str = "cut", meshes: int = 1, workers=None, solve: bool = True) -> dict[str, dict | None]:
+                      kind: str = "cut", meshes: int = 1, workers=None, solve: bool = True,
+                      meanwhile=None) -> dict[str, dict | None]:
     """FE records of the robot's tubes (or of ``tubes``, names like ``proximal-outer``), cached;
     the tubes not in the cache are solved side by side on ``workers`` processes (default: one per
-    core).  ``meshes``: see :func:`tube_record`; with ``solve=False`` a missing tube is ``None``."""
+    core).  ``meshes``: see :func:`tube_record`; with ``solve=False`` a missing tube is ``None``.
+    ``meanwhile()`` runs here while the tubes are solved (not when every tube is cached)."""
     from catr_fab.physics.fe.summary import tube_name
 
     want = _selected(robot, tubes)
     jobs = [(tube_name(seg, which), tube, seg.length) for seg, which, tube in robot.tubes()
             if tube_name(seg, which) in want]
-    return _records(jobs, level, kind, meshes, cache_dir, progress, solve, workers)
+    return _records(jobs, level, kind, meshes, cache_dir, progress, solve, workers, meanwhile)
 
 
 def all_cached(robot: Robot, level: str = "default", cache_dir=None, meshes: int = 1) -> bool:
@@ -251,9 +265,11 @@ def stiffness_report(robot: Robot, level: str = "default", cache_dir=None, progr
     from catr_fab.physics.fe.summary import stiffness_json
     from catr_fab.validation.fe_comparison import report_data
 
-    from catr_fab.report.fe_figures import strain_map_svg
+    from catr_fab.report.fe_figures import prepare_strain_map, strain_map_svg
 
-    recs = stiffness_records(robot, level, cache_dir, progress, meshes=meshes, workers=workers)
+    # what drawing the strain map needs is loaded while the tubes are solved, not after them
+    recs = stiffness_records(robot, level, cache_dir, progress, meshes=meshes, workers=workers,
+                             meanwhile=prepare_strain_map)
     data = report_data(robot, stiffness_json(robot, recs, level), table_iv=is_bench_segment(robot.segments[0]))
     pic = data["strain_map"]
     tube = next(t for t in data["tubes"] if t["name"] == pic["tube"])

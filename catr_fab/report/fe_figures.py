@@ -14,7 +14,20 @@ import numpy as np
 from catr_fab.report.drawing import style
 from catr_fab.report.figure_cache import cached
 
-__all__ = ["strain_map_svg"]
+__all__ = ["strain_map_svg", "prepare_strain_map"]
+
+
+def prepare_strain_map() -> None:
+    """Load what :func:`strain_map_svg` needs (matplotlib, 0.4 s of CPU, and the figure cache's
+    digest of the code) ahead of drawing: the build's stiffness stage does it while its tubes are
+    solved.  It changes no byte of the figure."""
+    import matplotlib.tri  # noqa: F401 - the strain map's triangulation
+
+    from catr_fab.report.drawing import pyplot
+    from catr_fab.report.figure_cache import code_digest
+
+    pyplot()
+    code_digest()
 
 
 @cached
