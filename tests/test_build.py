@@ -141,7 +141,7 @@ def test_the_layout_keeps_linked_stages_together_and_balances_the_rest():
 
 
 def test_a_cold_stiffness_cache_gives_the_solves_a_process_of_their_own():
-    """With the FE to solve (its cold cost, 16 CPU s), the stiffness stage is alone in its process
+    """With the FE to solve (its cold cost, 13 CPU s), the stiffness stage is alone in its process
     and the stages that shared it move beside the figures; warm, it shares one as before."""
     from catr_fab.pipeline.layout import plan
 

@@ -75,8 +75,9 @@ STAGES: list[Stage] = [
     Stage("job", stage_job, writes=("job",), cost=0.3),
     Stage("drawing", stage_drawing, cost=0.12),
     Stage("tolerance", stage_tolerance, writes=("tolerance",), cost=0.4),
-    # cold: the four tubes of the paper design, 16 CPU seconds (benchmarks/README.md, "Finite elements")
-    Stage("stiffness", stage_stiffness, writes=("stiffness",), cost=0.3, cold_cost=16.0),
+    # cold: the four tubes of the paper design, 13 CPU seconds in the solving processes (13.0-14.5
+    # in four cold builds at a load of 7-10; 16 before OMP_THREAD_LIMIT, catr_fab.pipeline.fe_worker)
+    Stage("stiffness", stage_stiffness, writes=("stiffness",), cost=0.3, cold_cost=13.0),
     Stage("optimise", stage_optimise, writes=("optimise",), cost=1.0),
     Stage("verification", stage_verification, writes=("verification", "workspace", "workspace_points", "statics"),
           cost=0.45),
