@@ -77,8 +77,9 @@ STAGES: list[Stage] = [
     Stage("job", stage_job, writes=("job",), cost=0.3),
     Stage("drawing", stage_drawing, cost=0.12),
     Stage("tolerance", stage_tolerance, writes=("tolerance",), cost=0.4),
-    # cold: the four tubes of the paper design, 16 CPU seconds (benchmarks/README.md, "Finite elements")
-    Stage("stiffness", stage_stiffness, writes=("stiffness",), cost=0.3, cold_cost=16.0),
+    # cold: the four tubes of the paper design, 13 CPU seconds in the solving processes (13.0-14.5
+    # in four cold builds at a load of 7-10; 16 before OMP_THREAD_LIMIT, catr_fab.pipeline.fe_worker)
+    Stage("stiffness", stage_stiffness, writes=("stiffness",), cost=0.3, cold_cost=13.0),
     # joins the stiffness group (it reads its records); cold: the rod's sweeps, Table IV set-ups and their
     # calibrations, 20 CPU s (benchmarks/README.md "Rod load cases")
     Stage("loads", stage_loads, reads=("stiffness",), writes=("loads",), cost=0.05, cold_cost=20.0),
@@ -88,9 +89,9 @@ STAGES: list[Stage] = [
     Stage("ik", stage_ik, writes=("ik",), cost=0.25),
     Stage("pictures", stage_pictures, writes=("mesh_pictures",), cost=0.1),
     Stage("view-cells", stage_view_cells, writes=("view_cells",), cost=0.08),
-    Stage("report-parts", stage_report_parts, reads=("analyse", "paper", "kinematics", "cut", "verification",
-                                                     "workspace", "workspace_points", "statics", "ik",
-                                                     "mesh_pictures"),
+    Stage("report-parts", stage_report_parts, reads=("analyse", "paper", "kinematics", "cut", "tolerance",
+                                                     "verification", "workspace", "workspace_points", "statics",
+                                                     "ik", "mesh_pictures"),
           writes=("report_parts",), cost=0.1),
     Stage("mesh", stage_mesh, writes=("mesh",), cost=1.15),
     Stage("step", stage_step, writes=("step",), cost=STEP_COST, opt_in="step"),
