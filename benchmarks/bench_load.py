@@ -51,10 +51,13 @@ def _stage() -> dict:
     recs = stiffness_records(robot, solve=False)
     tubes = [{"name": n, **r} for n, r in recs.items()]
     records = {t["name"]: {k: t[k] for k in loads_files._KEYS} for t in tubes}
-    t0, c0 = time.perf_counter(), time.process_time()
-    loads_files._loads_text.uncached(robot, records, True)
-    return {"case": "loads stage, cold (sweeps + Table IV set-ups)", "wall": time.perf_counter() - t0,
-            "cpu": time.process_time() - c0}
+    out = {}
+    for workers in (1, 2):
+        t0, c0 = time.perf_counter(), time.process_time()
+        loads_files._loads_text.uncached(robot, records, True, workers=workers)
+        out[workers] = (time.perf_counter() - t0, time.process_time() - c0)
+    return {"case": "loads stage, cold (sweeps, Table IV set-ups and calibrations)", "wall": out[1][0],
+            "cpu": out[1][1], "wall_2": out[2][0]}
 
 
 def main() -> None:
@@ -70,7 +73,8 @@ def main() -> None:
     print(f"{'case':70s} {'wall s':>8s} {'solve s':>8s} {'max':>6s}")
     for r in rows:
         print(f"{r['case']:70s} {r['wall_median']:8.2f} {r['solve_median']:8.3f} {r['solve_max']:6.3f}")
-    print(f"{stage['case']}: {stage['wall']:.2f} s wall, {stage['cpu']:.2f} s CPU")
+    print(f"{stage['case']}: {stage['wall']:.2f} s wall, {stage['cpu']:.2f} s CPU in one process; "
+          f"{stage['wall_2']:.2f} s wall on two")
 
 
 if __name__ == "__main__":

@@ -143,3 +143,22 @@ def test_rod_state_continues_from_a_lighter_load(paper_robot, coarse_records):
     direct = rod.solve([sec], [rod.Actuation(1.0)], force=(-0.1, 0, 0))
     continued = rod.solve([sec], [rod.Actuation(1.0)], force=(-0.1, 0, 0), start=light)
     np.testing.assert_allclose(continued.tip, direct.tip, atol=1e-8)
+
+
+def test_loads_are_the_same_on_one_and_two_processes(paper_robot):
+    from catr_fab.pipeline import loads_files
+    from catr_fab.pipeline.fe_runs import stiffness_records
+
+    recs = stiffness_records(paper_robot, "coarse")
+    records = {name: {k: rec[k] for k in loads_files._KEYS} for name, rec in recs.items()}
+    one = loads_files._loads_text.uncached(paper_robot, records, False, workers=1)
+    two = loads_files._loads_text.uncached(paper_robot, records, False, workers=2)
+    assert one == two and len(json.loads(two)["segments"]) == 2
+
+
+def test_calibrate_table_iv_needs_the_bench_segment(tmp_path, capsys, paper_toml_text):
+    path = tmp_path / "d.toml"
+    path.write_text(paper_toml_text.replace("length = 30.0", "length = 31.0", 1), "utf-8")
+    assert main(["calibrate", str(path), "--table-iv", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "Table IV" in err and len(err.strip().splitlines()) == 1

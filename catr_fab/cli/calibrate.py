@@ -107,9 +107,13 @@ def cmd_calibrate(args) -> int:
     from catr_fab.validation.calibrate import METHOD, Calibration, calibrate_segment
 
     robot = load(args)
+    if args.table_iv:
+        return _table_iv(args, robot)
     model = RobotModel.from_design(robot)
     if not args.sweep and not args.loads:
-        raise InputError("calibrate needs --sweep CSV and/or --loads CSV")
+        raise InputError("calibrate needs --sweep CSV and/or --loads CSV (or --table-iv)")
+    if args.output is None:
+        raise InputError("calibrate needs -o OVERLAY.toml, the overlay to write")
     out = output_file(args.output, "-o")
     names = [s.name for s in robot.segments]
     if args.segment is not None and args.segment not in names:
@@ -155,6 +159,42 @@ def cmd_calibrate(args) -> int:
     return 0
 
 
+def _table_iv(args, robot) -> int:
+    """``--table-iv``: every Table IV set-up calibrated on the 20 g rows and checked on the 30 and
+    40 g rows it did not see, beside the frictionless columns (docs/calibration.md §5)."""
+    from catr_fab.errors import InputError
+    from catr_fab.pipeline.bench import is_bench_segment
+    from catr_fab.pipeline.fe_runs import stiffness_records
+    from catr_fab.physics.fe.summary import tube_name
+    from catr_fab.validation.table_iv_calibration import table_iv_calibration
+
+    first = robot.segments[0]
+    if not is_bench_segment(first):
+        raise InputError(f"--table-iv: the design's first segment {first.name!r} is not the paper's proximal segment, "
+                         "the one Table IV measured")
+    names = [tube_name(first, w) for w in ("outer", "inner")]
+    cache = False if args.no_cache else args.cache
+    with progress_bar(quiet_run(args), unit="meshes") as bar:
+        def progress(name, done, total):
+            bar.update(name, done, total, f"{name}: FE solve")
+
+        recs = stiffness_records(robot, args.level, cache, progress if bar is not None else None, names)
+    out = table_iv_calibration(first, recs[names[0]], recs[names[1]])
+    if args.json:
+        emit_json(out)
+        return 0
+    w = sys.stdout.write
+    w("Table IV: each set-up calibrated on the 20 g rows (actuator held in position), 30 and 40 g held out\n")
+    plain = {(c["setup"], c["held"]): c["rms"] for c in out["frictionless"]}
+    for f in out["calibrated"]:
+        w(f"{f['setup']}: {f['parameter']} = {f['value']:.3g} ± {f['sigma']:.2g}; fit rms {f['fit_rms']:.2f} mm, "
+          f"held-out rms {f['heldout_rms']:.2f} mm (max {f['heldout_max']:.2f}); frictionless rms "
+          f"{plain.get((f['setup'], 'position')) or float('nan'):.2f} mm" + (f" ({f['note']})" if f["note"] else "") + "\n")
+    best = out["best_frictionless"]
+    w(f"best frictionless column: {best['setup']}, held in {best['held']}, rms {best['rms']:.2f} mm\n")
+    return 0
+
+
 def register(sub) -> None:
     """Add ``calibrate`` to the parser."""
     sp = sub.add_parser("calibrate", help="fit the bench's lever, length offset, base tilt and compliance factors "
@@ -168,7 +208,11 @@ def register(sub) -> None:
                          "segment's base frame, also the tubes' gravity; deviation |P_free - P_load| mm): fits "
                          "inplane_compliance (±x, ±z) and lateral_compliance (±y), actuator held in position")
     sp.add_argument("--segment", metavar="NAME", help="calibrate this segment only (default: every one with data)")
-    sp.add_argument("-o", "--output", required=True, metavar="OVERLAY.toml", help="the calibration overlay to write")
+    sp.add_argument("-o", "--output", metavar="OVERLAY.toml", help="the calibration overlay to write (required but "
+                                                                   "with --table-iv)")
+    sp.add_argument("--table-iv", action="store_true",
+                    help="calibrate every Table IV set-up on its 20 g rows and check it on the 30 and 40 g rows "
+                         "(the paper's proximal segment; prints, writes no overlay)")
     fe_args(sp, "the section stiffness for --loads")
     sp.add_argument("--json", action="store_true", help="print the calibration as JSON")
     sp.add_argument("--quiet", action="store_true", help="no progress bar")

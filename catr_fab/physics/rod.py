@@ -64,9 +64,10 @@ __all__ = [
     "compliance",
 ]
 
-#: RK4 steps per segment: the paper segment's loaded tip moves < 1e-6 mm from 40 to 400 steps
-#: (7e-7 mm at D_p = 1.5 mm under 0.06 N; the compliance by 2e-7 relative).
-STEPS = 40
+#: RK4 steps per segment: the paper segment's loaded tip moves 6e-6 mm from 24 to 400 steps
+#: (at D_p = 1.5 mm under 0.06 N; 7e-7 mm at 40 steps; the compliance by 1e-6 relative), and
+#: Table IV's rms under every set-up by ≤ 1e-3 mm, for 0.6× the time of 40 steps.
+STEPS = 24
 
 #: Newton iterations allowed from a warm start, and within one continuation step (where a step
 #: that needs more, or any damping, is halved so that the branch is followed).

@@ -66,11 +66,12 @@ class _Worker:
         from catr_fab.pipeline.fe_worker import THREAD_ENV
 
         env = {**os.environ, **THREAD_ENV}
-        # the child imports the same catr_fab as this process, installed or not
+        # the child imports the same catr_fab as this process, installed or not: its root first on
+        # PYTHONPATH, and -P keeps -m from putting the working folder (another checkout?) before it
         root = str(Path(catr_fab.__file__).resolve().parents[1])
         env["PYTHONPATH"] = os.pathsep.join([root] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
-        self.proc = subprocess.Popen([sys.executable, "-m", "catr_fab.pipeline.fe_worker"], stdin=subprocess.PIPE,
-                                     stdout=subprocess.PIPE, env=env)
+        self.proc = subprocess.Popen([sys.executable, "-P", "-m", "catr_fab.pipeline.fe_worker"],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env)
 
     def ask(self, job) -> dict:
         import pickle

@@ -4,8 +4,9 @@ For each segment, over its reachable ``D_p`` (the locks within the stroke), the 
 compliance of the rod of docs/model.md §3.7 with the actuator held in position and in force,
 split into the bending plane (normal and axial) and across it (lateral).  When the first segment
 is the paper's proximal one, Table IV under every set-up of
-:mod:`catr_fab.validation.table_iv_rod`, and each set-up calibrated on the 20 g rows with the
-30 and 40 g rows held out (:mod:`catr_fab.validation.table_iv_calibration`, docs/calibration.md).  The section stiffness is the ``stiffness`` stage's.
+:mod:`catr_fab.validation.table_iv_rod`.  Each set-up's calibration on the 20 g rows (with the
+30 and 40 g rows held out) is ``catr-fab calibrate --table-iv``'s, not the build's: its fits
+would double the stage's cold cost (11 against 5 CPU s, benchmarks/README.md "Rod load cases").  The section stiffness is the ``stiffness`` stage's.
 
 The rod solves take seconds (the Table IV set-ups most of them), so the JSON text is kept in
 ``$CATR_FAB_CACHE/loads`` by its arguments and the package's code
@@ -56,36 +57,66 @@ def _sweep(segment, outer: dict, inner: dict) -> dict:
             "rows": rows}
 
 
-@cached_in("loads")
-def _loads_text(robot, records: dict, table_iv: bool) -> str:
-    from catr_fab.validation.table_iv_rod import setups
+def _job(job):
+    """One independent piece of ``loads.json``, by kind: a segment's sweep or a Table IV column
+    (module docstring).  Run in a worker process when there are two."""
+    kind, robot, records, *rest = job
+    if kind == "sweep":
+        seg = robot.segments[rest[0]]
+        return _sweep(seg, records[f"{seg.name}-outer"], records[f"{seg.name}-inner"])
+    first = robot.segments[0]
+    pair = (records[f"{first.name}-outer"], records[f"{first.name}-inner"])
+    if kind == "column":
+        from catr_fab.validation.table_iv_rod import column
 
-    segments = []
-    for seg in robot.segments:
-        pair = [records.get(f"{seg.name}-{w}") for w in ("outer", "inner")]
-        if None in pair:
-            continue
-        segments.append(_sweep(seg, *pair))
+        return column(first, *pair, *rest)
+    raise ValueError(f"loads job kind {kind!r}")
+
+
+def _run(jobs: list, workers: int) -> list:
+    """``_job`` of each, in order: on ``workers`` forked processes when more than one (the rod
+    solves are independent and pure, so the results do not depend on where they ran)."""
+    if workers <= 1 or len(jobs) <= 1:
+        return [_job(j) for j in jobs]
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    # the longest jobs first, so the two processes end together
+    order = sorted(range(len(jobs)), key=lambda k: {"column": 0, "sweep": 1}[jobs[k][0]])
+    with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=multiprocessing.get_context("fork")) as pool:
+        done = dict(zip(order, pool.map(_job, [jobs[k] for k in order])))
+    return [done[k] for k in range(len(jobs))]
+
+
+@cached_in("loads", ignore=("workers",))
+def _loads_text(robot, records: dict, table_iv: bool, *, workers: int = 1) -> str:
+    from catr_fab.validation.table_iv_rod import HELD, SETUPS
+
+    sweeps = [j for j, seg in enumerate(robot.segments)
+              if all(f"{seg.name}-{w}" in records for w in ("outer", "inner"))]
+    first = robot.segments[0]
+    bench = table_iv and 0 in sweeps
+    jobs = [("sweep", robot, records, j) for j in sweeps]
+    if bench:
+        jobs += [("column", robot, records, name, held) for name in SETUPS for held in HELD]
+    results = _run(jobs, workers)
     out = {"model": "Kirchhoff rod, FE section stiffness, frictionless tubes welded at the tip (docs/model.md §3.7)",
            "units": {"compliance": "mm/N, mm/(N mm), rad/N, rad/(N mm)", "Dp": "mm", "N": "N"},
-           "segments": segments, "table_iv": None}
-    first = robot.segments[0]
-    pair = [records.get(f"{first.name}-{w}") for w in ("outer", "inner")]
-    if table_iv and None not in pair:
-        from catr_fab.validation.table_iv_calibration import table_iv_calibration
-
-        cols = setups(first, *pair)
-        out["table_iv"] = {"segment": first.name, "setups": cols,
+           "segments": results[: len(sweeps)], "table_iv": None}
+    if bench:
+        out["table_iv"] = {"segment": first.name, "setups": results[len(sweeps):],
                            "note": ("no fitting: FE section stiffness; the paper does not state its set-up, so "
-                                    "every reading is shown"),
-                           "calibration": table_iv_calibration(first, *pair, frictionless=cols)}
+                                    "every reading is shown; catr-fab calibrate --table-iv calibrates each on "
+                                    "its 20 g rows and predicts the others (docs/calibration.md)")}
     return json_text(out)
 
 
-def loads_data(robot, tubes: list[dict], table_iv: bool) -> dict:
-    """``loads.json`` from the ``stiffness`` JSON's tube records (docs/files.md "loads.json")."""
+def loads_data(robot, tubes: list[dict], table_iv: bool, workers: int = 1) -> dict:
+    """``loads.json`` from the ``stiffness`` JSON's tube records (docs/files.md "loads.json"), its
+    independent parts on ``workers`` processes.  The cache key leaves ``workers`` out: the bytes
+    do not depend on it."""
     records = {t["name"]: {k: t[k] for k in _KEYS} for t in tubes}
-    return json.loads(_loads_text(robot, records, table_iv))
+    return json.loads(_loads_text(robot, records, table_iv, workers=workers))
 
 
 def stage_loads(ctx: BuildContext) -> list[Path]:
@@ -97,7 +128,10 @@ def stage_loads(ctx: BuildContext) -> list[Path]:
     if not stiffness:
         ctx.results["loads"] = None
         return []
-    data = loads_data(ctx.robot, stiffness["tubes"], is_bench_segment(ctx.robot.segments[0]))
+    import os
+
+    workers = (ctx.options.get("workers") or os.cpu_count() or 1) if ctx.options.get("parallel", True) else 1
+    data = loads_data(ctx.robot, stiffness["tubes"], is_bench_segment(ctx.robot.segments[0]), workers)
     ctx.results["loads"] = data
     path = ctx.out / "loads.json"
     write_text(path, json_text(data))

@@ -54,12 +54,13 @@ def _key(fn, args, kwargs) -> str | None:
     return hashlib.sha256(code_digest() + blob).hexdigest()
 
 
-def cached_in(kind: str):
+def cached_in(kind: str, ignore: tuple[str, ...] = ()):
     """A decorator like :func:`cached` keeping its values in ``$CATR_FAB_CACHE/<kind>``: for another
     result that is slow, pure and a function of picklable arguments (the build's rod load cases,
-    :mod:`catr_fab.pipeline.loads_files`)."""
+    :mod:`catr_fab.pipeline.loads_files`).  Keyword arguments named in ``ignore`` stay out of the
+    key: they change how the value is computed (on how many processes), not the value."""
     def decorate(fn):
-        return _cached(fn, kind)
+        return _cached(fn, kind, ignore)
     return decorate
 
 
@@ -69,10 +70,10 @@ def cached(fn):
     return _cached(fn, KIND)
 
 
-def _cached(fn, kind: str):
+def _cached(fn, kind: str, ignore: tuple[str, ...] = ()):
     @functools.wraps(fn)
     def inner(*args, **kwargs):
-        key = _key(fn, args, kwargs)
+        key = _key(fn, args, {k: v for k, v in kwargs.items() if k not in ignore})
         if key is None:
             return fn(*args, **kwargs)
         path = cache_dir(kind) / key[:2] / key

@@ -203,13 +203,6 @@ def _loads_context(loads) -> dict | None:
                               for c in t4["setups"]]}
         ranked = [c for c in setups["columns"] if c["rms"] is not None]
         setups["best"] = min(ranked, key=lambda c: c["rms"]) if ranked else None
-        cal = t4.get("calibration")
-        setups["calibrated"] = None if not cal else [
-            {"setup": f["setup"], "parameter": f["parameter"], "value": f["value"], "sigma": f["sigma"],
-             "fit_rms": f["fit_rms"], "heldout_rms": f["heldout_rms"], "heldout_max": f["heldout_max"],
-             "frictionless_rms": next((c["rms"] for c in t4["setups"]
-                                       if c["setup"] == f["setup"] and c["held"] == "position"), None),
-             "note": f["note"]} for f in cal["calibrated"]]
     return {"svg": compliance_ellipses(list(loads["segments"])), "load_g": LOAD_N / 9.80665e-3,
             "segments": segments, "setups": setups, "model": loads["model"]}
 

@@ -18,7 +18,7 @@ from catr_fab.physics.loading import Adjust, load_case, load_series
 from catr_fab.physics.statics import G_N_PER_GRAM
 from catr_fab.validation.paper import TABLE4_DEVIATION_MM
 
-__all__ = ["SETUPS", "HELD", "cases", "predict", "setups"]
+__all__ = ["SETUPS", "HELD", "cases", "predict", "column", "setups"]
 
 #: ``{name: (description, gravity in the segment frame in g)}``.  The segment frame's ``x`` points
 #: to the outer spine, the way a push bends (docs/model.md §1.4).
@@ -101,19 +101,20 @@ def _trend(rows) -> int:
     return int(match)
 
 
-def setups(segment: Segment, outer: dict, inner: dict) -> list[dict]:
-    """Every set-up × held mode: ``[{"setup", "description", "held", "rows", "rms", "ratio", ...}]``;
+def column(segment: Segment, outer: dict, inner: dict, setup: str, held: str) -> dict:
+    """One set-up and held mode: ``{"setup", "description", "held", "rows", "rms", "ratio", ...}``;
     ``ratio`` is the mean of predicted over measured (how far from the bench, as a factor) and
     ``trend`` how many of the three loads change with ``D_p`` as the bench's did."""
-    out = []
-    for name, (desc, _g) in SETUPS.items():
-        for held in HELD:
-            rows = predict(segment, outer, inner, name, held)
-            ok = [r for r in rows if r["predicted"] is not None]
-            ratio = float(np.mean([r["predicted"] / r["measured"] for r in ok])) if ok else None
-            out.append({"setup": name, "description": desc, "held": held, "rows": rows, "rms": _rms(rows),
-                        "ratio": ratio, "ratio_range": [min(r["predicted"] / r["measured"] for r in ok),
-                                                        max(r["predicted"] / r["measured"] for r in ok)] if ok else None,
-                        "locks_engaged": sum(1 for r in ok if r["locks"]), "trend": _trend(rows),
-                        "yields": sum(1 for r in ok if r["yields"])})
-    return out
+    rows = predict(segment, outer, inner, setup, held)
+    ok = [r for r in rows if r["predicted"] is not None]
+    ratio = float(np.mean([r["predicted"] / r["measured"] for r in ok])) if ok else None
+    return {"setup": setup, "description": SETUPS[setup][0], "held": held, "rows": rows, "rms": _rms(rows),
+            "ratio": ratio, "ratio_range": [min(r["predicted"] / r["measured"] for r in ok),
+                                            max(r["predicted"] / r["measured"] for r in ok)] if ok else None,
+            "locks_engaged": sum(1 for r in ok if r["locks"]), "trend": _trend(rows),
+            "yields": sum(1 for r in ok if r["yields"])}
+
+
+def setups(segment: Segment, outer: dict, inner: dict) -> list[dict]:
+    """:func:`column` for every set-up × held mode, in :data:`SETUPS` × :data:`HELD` order."""
+    return [column(segment, outer, inner, name, held) for name in SETUPS for held in HELD]
