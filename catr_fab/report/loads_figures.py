@@ -23,6 +23,11 @@ def compliance_ellipses(segments: list) -> str:
     that plane (actuator held in force: dashed, drawn first; in position: solid); right, the
     lateral deflection under the same load against ``D_p`` (the same for both holds: a lateral
     load does not work on the pair to first order).  ``segments``: the ``segments`` of ``loads.json``."""
+    with style("report"):
+        return _draw(segments)
+
+
+def _draw(segments: list) -> str:
     fig = new_figure(7.2, 3.0 * len(segments))
     axes = fig.subplots(len(segments), 2, squeeze=False, gridspec_kw={"width_ratios": [1.3, 1.0]})
     phi = np.linspace(0.0, 2.0 * np.pi, 73)
@@ -31,13 +36,13 @@ def compliance_ellipses(segments: list) -> str:
         rows = seg["rows"]
         tips = np.array([r["position"]["tip"] for r in rows])
         ax.plot(tips[:, 0], tips[:, 2], color="0.6", lw=0.8, label="free tip")
-        for held, style in (("force", "--"), ("position", "-")):
+        for held, dash in (("force", "--"), ("position", "-")):
             for r in rows:
                 C = np.asarray(r[held]["compliance"])[np.ix_([0, 2], [0, 2])]
                 Cs = 0.5 * (C + C.T)
                 d = (Cs @ circle) * LOAD_N
                 tip = r[held]["tip"]
-                ax.plot(tip[0] + d[0], tip[2] + d[1], style, lw=0.8, color="C0" if held == "position" else "C3")
+                ax.plot(tip[0] + d[0], tip[2] + d[1], dash, lw=0.8, color="C0" if held == "position" else "C3")
         lat.plot([r["Dp"] for r in rows], [r["position"]["lateral"] * LOAD_N for r in rows], "-", color="C0")
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel("x mm (toward the outer spine)")
