@@ -56,7 +56,7 @@ def _stage() -> dict:
         t0, c0 = time.perf_counter(), time.process_time()
         loads_files._loads_text.uncached(robot, records, True, workers=workers)
         out[workers] = (time.perf_counter() - t0, time.process_time() - c0)
-    return {"case": "loads stage, cold (sweeps, Table IV set-ups and calibrations)", "wall": out[1][0],
+    return {"case": "loads stage, cold (compliance sweeps and Table IV set-ups)", "wall": out[1][0],
             "cpu": out[1][1], "wall_2": out[2][0]}
 
 

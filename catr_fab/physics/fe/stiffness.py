@@ -24,9 +24,6 @@ from catr_fab.design.model import Tube
 from catr_fab.physics import sections
 from catr_fab.physics.fe.cell import Sizing, cell_mesh
 from catr_fab.physics.fe.convergence import richardson
-from catr_fab.physics.fe.elasticity import p2_space, vertex_strain
-from catr_fab.physics.fe.homogenise import periodic_cell
-from catr_fab.physics.fe.volume import extrude
 
 __all__ = ["FE_VERSION", "POISSON", "poisson", "Level", "LEVELS", "LADDER_RATIO", "MESHES", "level_sizing",
            "tube_stiffness", "closed_forms", "locate_peak"]
@@ -145,6 +142,12 @@ def locate_peak(tube: Tube, length: float, u: float, v: float, r: float) -> dict
 def _solve_mesh(tube: Tube, length: float, sizing: Sizing, layers: int, kind: str, E: float, nu: float,
                 want_map: bool):
     t0 = time.perf_counter()
+    # the solver's modules (scikit-fem, scipy.sparse: 0.1 s to import) only where a tube is solved:
+    # reading the cache (catr-fab load, a rebuild) needs this module's levels and version alone
+    from catr_fab.physics.fe.elasticity import p2_space, vertex_strain
+    from catr_fab.physics.fe.homogenise import periodic_cell
+    from catr_fab.physics.fe.volume import extrude
+
     cell = cell_mesh(tube, length, sizing, kind)
     vol = extrude(cell, tube.R_o, tube.R_i, layers)
     space = p2_space(vol)
