@@ -79,7 +79,7 @@ def cmd_load(args) -> int:
 
     from catr_fab.pipeline.fe_runs import stiffness_records
     from catr_fab.physics.fe.summary import tube_name
-    from catr_fab.physics.loading import load_case
+    from catr_fab.physics.loading import Adjust, load_case
 
     robot = load(args)
     seg = _segment(robot, args.segment)
@@ -94,15 +94,14 @@ def cmd_load(args) -> int:
             bar.update(name, done, total, f"{name}: FE solve")
 
         recs = stiffness_records(robot, args.level, cache, progress if bar is not None else None, names)
-    adjust = None
+    adjust = Adjust()
     if args.calibration:
         from catr_fab.io.calibration_toml import load_calibration
 
         adjust = load_calibration(args.calibration).adjust(seg.name)
     t0 = time.perf_counter()
-    kw = {"adjust": adjust} if adjust is not None else {}
     out = load_case(seg, recs[names[0]], recs[names[1]], D_p=args.Dp, theta_M=args.alpha, force=force,
-                    moment=moment, held=args.held, gravity=gravity, **kw)
+                    moment=moment, held=args.held, gravity=gravity, adjust=adjust)
     out["seconds"] = time.perf_counter() - t0
     if args.json:
         emit_json(out)
@@ -120,8 +119,9 @@ def register(sub) -> None:
     sp.add_argument("--Dp", type=float, required=True, metavar="MM", help="push (> 0) or pull of the inner tube (mm)")
     sp.add_argument("--alpha", type=float, default=0.0, metavar="RAD",
                     help="the segment's base rotation θ_M (rad): the bending plane's azimuth (default 0)")
-    sp.add_argument("--force", metavar="FX,FY,FZ", help="tip force (N) in the segment's base frame (default 0,0,0); a value that starts with a minus "
-                         "needs the = form, --force=-0.2,0,0")
+    sp.add_argument("--force", metavar="FX,FY,FZ",
+                    help="tip force (N) in the segment's base frame (default 0,0,0); a value that starts with a "
+                         "minus needs the = form, --force=-0.2,0,0")
     sp.add_argument("--moment", metavar="MX,MY,MZ", help="tip moment (N mm) about the tip axis point (default 0,0,0)")
     sp.add_argument("--held", choices=("position", "force"), default="position",
                     help="the actuator holds D_p (position, default: a lead screw) or its unloaded force (force)")
