@@ -162,3 +162,20 @@ def test_calibrate_table_iv_needs_the_bench_segment(tmp_path, capsys, paper_toml
     assert main(["calibrate", str(path), "--table-iv", "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "Table IV" in err and len(err.strip().splitlines()) == 1
+
+
+def test_load_applies_a_calibration_overlay(tmp_path, capsys, paper_robot, coarse_records):
+    from catr_fab.physics.loading import Adjust
+
+    overlay = tmp_path / "cal.toml"
+    overlay.write_text('[calibration]\nsources = []\nmethod = "by hand"\n\n'
+                       '[calibration.segments.proximal]\ninplane_compliance = 0.5\nlever_scale = 1.1\n', "utf-8")
+    code, out = _load(capsys, "--Dp", "0", "--force", "0.001,0,0", "--json", "--calibration", str(overlay))
+    assert code == 0, out.err
+    C = np.array(json.loads(out.out)["compliance"])
+    sec = section(paper_robot.segments[0], *(coarse_records[n] for n in PROXIMAL),
+                  Adjust(lever_scale=1.1, inplane_compliance=0.5))
+    assert sec.EI_bend == pytest.approx(2.0 * section(paper_robot.segments[0],
+                                                      *(coarse_records[n] for n in PROXIMAL)).EI_bend)
+    beta = sec.lever**2 / (sec.lever**2 + sec.EI_bend * sec.C)
+    assert abs(C[0, 0] / (sec.L**3 / sec.EI_bend * (1 / 3 - beta / 4)) - 1) <= 1e-3
