@@ -74,6 +74,10 @@ STEPS = 24
 _ITERATIONS = 25
 _CLEAN_ITERATIONS = 8
 
+#: Newton stops when its step is below this (relative): convergence is quadratic, so the step
+#: it then takes leaves an error of the order of its square, at rounding.
+_STEP_TOL = 1e-9
+
 #: Relative central-difference step of the shooting Jacobian.
 _FD = 1e-6
 
@@ -358,18 +362,33 @@ def solve(chain, acts, *, force=(0.0, 0.0, 0.0), moment=(0.0, 0.0, 0.0), gravity
         if guess is not None:
             x, _clean = _newton(shooter(1.0), np.asarray(guess, dtype=float))
         if x is None:
-            x = _continue(shooter, _guess(chain, acts, 0.0 * F, 0.0 * M, None) if x_start is None else x_start)
+            # along a path that changes only the tip loads, dr/dλ = −[ΔF; ΔM; 0] is known: the
+            # continuation then predicts each step along the tangent J⁻¹ [ΔF; ΔM; 0]
+            tangent = np.concatenate([F - F0, M - M0, np.zeros(len(chain))]) if np.array_equal(g0, g1) else None
+            x = _continue(shooter, _guess(chain, acts, 0.0 * F, 0.0 * M, None) if x_start is None else x_start,
+                          tangent)
     return _state(chain, acts, x, F, M, g, steps)
 
 
-def _continue(shooter, x):
-    """Natural-parameter continuation in the load factor λ from the exact unloaded state ``x``."""
-    lam, step = 0.0, 1.0
+def _continue(shooter, x, tangent=None):
+    """Continuation in the load factor λ from the exact state ``x`` at λ = 0; with ``tangent``
+    (``−∂r/∂λ``) each step starts from the Euler predictor ``x + J⁻¹ tangent Δλ``, ``J`` the
+    Jacobian at the last equilibrium, else from that equilibrium itself."""
+    lam, step, J = 0.0, 1.0, None
     while lam < 1.0:
         step = min(step, 1.0 - lam)
-        trial, clean = _newton(shooter(lam + step), x, _CLEAN_ITERATIONS)
+        start = x
+        if tangent is not None:
+            if J is None:
+                cols, h = _columns(x)
+                J = _jacobian(shooter(lam)(cols), h)
+            try:
+                start = x + step * np.linalg.solve(J, tangent)
+            except np.linalg.LinAlgError:
+                start = x
+        trial, clean, J_new = _newton(shooter(lam + step), start, _CLEAN_ITERATIONS, jacobian=True)
         if trial is not None and clean:
-            x, lam = trial, lam + step
+            x, lam, J = trial, lam + step, J_new
             step *= 2.0
             continue
         step *= 0.5
@@ -379,9 +398,10 @@ def _continue(shooter, x):
     return x
 
 
-def _newton(shoot, x, iterations: int = _ITERATIONS):
+def _newton(shoot, x, iterations: int = _ITERATIONS, jacobian: bool = False):
     """Damped Newton on the shooting residual: ``(x, clean)``, ``clean`` when no step was damped;
-    ``(None, False)`` if it does not converge in ``iterations``.
+    ``(None, False)`` if it does not converge in ``iterations``.  With ``jacobian`` a third item,
+    the Jacobian at the last iterate (``None`` on failure).
 
     Hand-written rather than ``scipy.optimize.root``: every integration carries the Jacobian's
     columns along at almost no cost (numpy's per-call overhead dominates at 15 columns), so a
@@ -403,19 +423,19 @@ def _newton(shoot, x, iterations: int = _ITERATIONS):
             step *= 0.5  # damp: retry a shorter step from the same point
             clean = False
             if step < 1.0 / 256:
-                return None, False
+                return (None, False, None) if jacobian else (None, False)
             continue
         base, norm, step = trial, n_t, 1.0
         J = _jacobian(res, h)
         try:
             dx = np.linalg.solve(J, r)
         except np.linalg.LinAlgError:
-            return None, False
+            return (None, False, None) if jacobian else (None, False)
         if not np.all(np.isfinite(dx)):
-            return None, False
-        if np.max(np.abs(dx) / (1.0 + np.abs(base))) < 1e-12 or norm < 1e-15:
-            return base - dx, clean
-    return None, False
+            return (None, False, None) if jacobian else (None, False)
+        if np.max(np.abs(dx) / (1.0 + np.abs(base))) < _STEP_TOL or norm < 1e-15:
+            return (base - dx, clean, J) if jacobian else (base - dx, clean)
+    return (None, False, None) if jacobian else (None, False)
 
 
 def _state(chain, acts, x, force, moment, gravity, steps) -> RodState:
@@ -439,13 +459,20 @@ def _state(chain, acts, x, force, moment, gravity, steps) -> RodState:
                     jac=jac, loads=loads)
 
 
-def compliance(state: RodState) -> np.ndarray:
+def compliance(state: RodState, force_held=()) -> np.ndarray:
     """The linearised 6×6 tip compliance at ``state`` (base frame): ``[δc; δψ] = C [δF; δM]`` with
     ``c`` the tip axis point (mm), ``ψ`` the tip rotation vector (rad), ``F`` (N) and ``M`` (N mm,
     about the tip axis point) dead loads.  From the shooting Jacobian ``J``: the tip residuals
     move with the loads by ``∂r/∂(F, M) = −I``, so ``δx = −J⁻¹ ∂r/∂w δw`` and
-    ``C = [∂c/∂x; ∂ψ/∂x] δx/δw``."""
-    J = state.jac["x"]
+    ``C = [∂c/∂x; ∂ψ/∂x] δx/δw``.
+
+    ``force_held``: segments (indices) whose actuator is taken as holding its force for this
+    linearisation, whatever held it in the solve: their row of ``J`` becomes ``δN = 0``.  At an
+    equilibrium both holds share the state, so one solve gives both compliances."""
+    J = state.jac["x"].copy()
+    for j in force_held:
+        J[6 + j] = 0.0
+        J[6 + j, 6 + j] = 1.0
     dr = np.zeros((J.shape[0], 6))
     dr[0:6, 0:6] = -np.eye(6)
     dx = -np.linalg.solve(J, dr)

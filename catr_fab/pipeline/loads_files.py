@@ -43,9 +43,10 @@ def _sweep(segment, outer: dict, inner: dict) -> dict:
     rows = []
     for D in np.linspace(lo, hi, GRID):
         row = {"Dp": float(D)}
-        for held in ("position", "force"):
-            st = rod.solve([sec], [rod.Actuation(float(D), held=held)])
-            C = rod.compliance(st)
+        # unloaded, both holds share the state: one solve, two linearisations
+        st = rod.solve([sec], [rod.Actuation(float(D))])
+        for held, fixed in (("position", ()), ("force", (0,))):
+            C = rod.compliance(st, force_held=fixed)
             axes = compliance_axes(C, st.tip_R[:, 2])
             row[held] = {"tip": st.tip.tolist(), "direction": st.tip_R[:, 2].tolist(), "N": st.N[0],
                          "compliance": C.tolist(), **axes}
