@@ -147,3 +147,12 @@ def test_chain_advance_and_rotation_follow_the_fk_frames():
         T = T @ Tk
     np.testing.assert_allclose(st.tip, T[:3, 3], atol=1e-7)
     np.testing.assert_allclose(st.tip_R, T[:3, :3], atol=1e-8)
+
+
+def test_one_unloaded_solve_gives_both_holds_compliance():
+    held = solve([PAPER_LIKE], [Actuation(1.0, 0.2)])
+    force = solve([PAPER_LIKE], [Actuation(1.0, 0.2, held="force")])
+    np.testing.assert_allclose(compliance(held, force_held=(0,)), compliance(force), rtol=0,
+                               atol=1e-8 * np.abs(compliance(force)).max())
+    # and the position hold is the stiffer in the bending plane
+    assert compliance(held)[0, 0] < compliance(force)[0, 0]
