@@ -6,7 +6,8 @@ split into the bending plane (normal and axial) and across it (lateral).  When t
 is the paper's proximal one, Table IV under every set-up of
 :mod:`catr_fab.validation.table_iv_rod`.  Each set-up's calibration on the 20 g rows (with the
 30 and 40 g rows held out) is ``catr-fab calibrate --table-iv``'s, not the build's: its fits
-would double the stage's cold cost (11 against 5 CPU s, benchmarks/README.md "Rod load cases").  The section stiffness is the ``stiffness`` stage's.
+would more than double the stage's cold cost (benchmarks/README.md "Rod load cases").  The
+section stiffness is the ``stiffness`` stage's.
 
 The rod solves take seconds (the Table IV set-ups most of them), so the JSON text is kept in
 ``$CATR_FAB_CACHE/loads`` by its arguments and the package's code
