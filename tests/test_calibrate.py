@@ -205,3 +205,32 @@ def test_table_iv_fit_on_20_g_beats_every_frictionless_column(fe):
     assert all(r["predicted"] is not None for r in best["rows"])
     assert sorted({r["load_g"] for r in best["rows"] if not r["train"]}) == [30, 40]
     assert 0 < best["value"] < 1  # the bench is stiffer than the frictionless rod
+
+
+def test_ik_calibration_reaches_what_fk_calibration_gives(tmp_path, model, capsys):
+    """ik with an overlay inverts fk with the same overlay: a tip fk gives for one actuation is a
+    target ik reaches, and fk of ik's answer is that tip again."""
+    import json
+
+    seg = cal.SegmentCalibration("proximal", 1.07, -0.6, (0.015, -0.01))
+    overlay = write_calibration(tmp_path / "cal.toml", cal.Calibration((seg,)))
+    row = [0.0, 0.9, 0.4, 4.0, -0.7, 1.2]
+    csv = tmp_path / "in.csv"
+    csv.write_text(write_rows(list(model.columns), [row]))
+    assert cli.main(["fk", "--inputs", str(csv), "--limit", "lock", "--calibration", str(overlay)]) == 0
+    tip = [float(v) for v in capsys.readouterr().out.splitlines()[1].split(",")[:3]]
+    targets = tmp_path / "t.csv"
+    targets.write_text("x,y,z\n" + ",".join(repr(v) for v in tip) + "\n", "utf-8")
+    assert cli.main(["ik", "--targets", str(targets), "--json", "--limit", "lock",
+                     "--calibration", str(overlay)]) == 0
+    sol = json.loads(capsys.readouterr().out)["solutions"][0]
+    assert sol["reachable"] and sol["position_error"] < 1e-3
+    back = tmp_path / "back.csv"
+    back.write_text(write_rows(list(model.columns), [[sol[c] for c in model.columns]]))
+    assert cli.main(["fk", "--inputs", str(back), "--limit", "lock", "--calibration", str(overlay)]) == 0
+    again = [float(v) for v in capsys.readouterr().out.splitlines()[1].split(",")[:3]]
+    np.testing.assert_allclose(again, tip, atol=2e-3)
+    # without the overlay the same actuation lands elsewhere: the overlay did something
+    assert cli.main(["fk", "--inputs", str(back), "--limit", "lock"]) == 0
+    plain = [float(v) for v in capsys.readouterr().out.splitlines()[1].split(",")[:3]]
+    assert np.linalg.norm(np.subtract(plain, tip)) > 0.1
