@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import sys
 
-from catr_fab.cli.common import design_arg, emit_json, fe_args, length_bounds, load, progress_bar, quiet_run
+from catr_fab.cli.common import design_arg, emit_json, fe_args, fe_records, length_bounds, load
 
 __all__ = ["register", "cmd_calibrate"]
 
@@ -127,15 +127,9 @@ def cmd_calibrate(args) -> int:
     fe = {}
     if any(j in loads for j in wanted):
         from catr_fab.physics.fe.summary import tube_name
-        from catr_fab.pipeline.fe_runs import stiffness_records
 
         tubes = [tube_name(robot.segments[j], w) for j in wanted if j in loads for w in ("outer", "inner")]
-        cache = False if args.no_cache else args.cache
-        with progress_bar(quiet_run(args), unit="meshes") as bar:
-            def progress(name, done, total):
-                bar.update(name, done, total, f"{name}: FE solve")
-
-            recs = stiffness_records(robot, args.level, cache, progress if bar is not None else None, tubes)
+        recs = fe_records(args, robot, tubes)
         fe = {j: (recs[tube_name(robot.segments[j], "outer")], recs[tube_name(robot.segments[j], "inner")])
               for j in wanted if j in loads}
     import numpy as np
@@ -164,7 +158,6 @@ def _table_iv(args, robot) -> int:
     40 g rows it did not see, beside the frictionless columns (docs/calibration.md §5)."""
     from catr_fab.errors import InputError
     from catr_fab.pipeline.bench import is_bench_segment
-    from catr_fab.pipeline.fe_runs import stiffness_records
     from catr_fab.physics.fe.summary import tube_name
     from catr_fab.validation.table_iv_calibration import table_iv_calibration
 
@@ -173,12 +166,7 @@ def _table_iv(args, robot) -> int:
         raise InputError(f"--table-iv: the design's first segment {first.name!r} is not the paper's proximal segment, "
                          "the one Table IV measured")
     names = [tube_name(first, w) for w in ("outer", "inner")]
-    cache = False if args.no_cache else args.cache
-    with progress_bar(quiet_run(args), unit="meshes") as bar:
-        def progress(name, done, total):
-            bar.update(name, done, total, f"{name}: FE solve")
-
-        recs = stiffness_records(robot, args.level, cache, progress if bar is not None else None, names)
+    recs = fe_records(args, robot, names)
     out = table_iv_calibration(first, recs[names[0]], recs[names[1]])
     if args.json:
         emit_json(out)

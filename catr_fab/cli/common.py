@@ -25,6 +25,19 @@ def fe_args(sp, what: str = "the section stiffness") -> None:
     sp.add_argument("--no-cache", action="store_true", help="solve the FE without reading or writing the cache")
 
 
+def fe_records(args, robot, tubes) -> dict:
+    """The FE records of ``tubes`` (names like ``proximal-outer``) under :func:`fe_args`' options,
+    from the cache or solved with a progress bar (unless ``--quiet``)."""
+    from catr_fab.pipeline.fe_runs import stiffness_records
+
+    cache = False if args.no_cache else args.cache
+    with progress_bar(quiet_run(args), unit="meshes") as bar:
+        def progress(name, done, total):
+            bar.update(name, done, total, f"{name}: FE solve")
+
+        return stiffness_records(robot, args.level, cache, progress if bar is not None else None, list(tubes))
+
+
 def version() -> str:
     from importlib.metadata import PackageNotFoundError, version
 

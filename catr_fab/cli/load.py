@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import sys
 
-from catr_fab.cli.common import design_arg, emit_json, fe_args, load, progress_bar, quiet_run
+from catr_fab.cli.common import design_arg, emit_json, fe_args, fe_records, load
 
 __all__ = ["register", "cmd_load", "parse_vector"]
 
@@ -77,7 +77,6 @@ def cmd_load(args) -> int:
     """Solve one load case (docs/model.md §3.7) with the FE section stiffness from the cache."""
     import time
 
-    from catr_fab.pipeline.fe_runs import stiffness_records
     from catr_fab.physics.fe.summary import tube_name
     from catr_fab.physics.loading import Adjust, load_case
 
@@ -88,12 +87,7 @@ def cmd_load(args) -> int:
     moment = parse_vector(args.moment, "--moment", "N mm") or (0.0, 0.0, 0.0)
     gravity = parse_vector(args.gravity, "--gravity", "g")
     names = [tube_name(seg, w) for w in ("outer", "inner")]
-    cache = False if args.no_cache else args.cache
-    with progress_bar(quiet_run(args), unit="meshes") as bar:
-        def progress(name, done, total):
-            bar.update(name, done, total, f"{name}: FE solve")
-
-        recs = stiffness_records(robot, args.level, cache, progress if bar is not None else None, names)
+    recs = fe_records(args, robot, names)
     adjust = Adjust()
     if args.calibration:
         from catr_fab.io.calibration_toml import load_calibration

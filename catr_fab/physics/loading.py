@@ -181,9 +181,7 @@ def _case(segment, outer, inner, sec, free, loaded, D_p, theta_M, force, moment,
         "locks": _locks(segment, loaded, sec),
         "N_free": free.N[0], "N": loaded.N[0],
         "base_force": loaded.base_force.tolist(), "base_moment": loaded.base_moment.tolist(),
-        "section": {"EI_bend": sec.EI_bend, "EI_lateral": sec.EI_lateral, "GJ": sec.GJ, "EA_o": sec.EA_o,
-                    "EA_i": sec.EA_i, "d_o": sec.d_o, "d_i": sec.d_i, "L": sec.L,
-                    "transmission": sec.transmission, "weight": sec.weight},
+        "section": sec.as_dict(),
     }
 
 

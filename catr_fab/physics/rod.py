@@ -119,14 +119,15 @@ class RodSection:
         return 1.0 / self.EA_o + 1.0 / self.EA_i
 
     @property
-    def share_i(self) -> float:
-        """The inner tube's share of an axial resultant, ``EA_i / (EA_o + EA_i)``."""
-        return self.EA_i / (self.EA_o + self.EA_i)
-
-    @property
     def axial_compliance(self) -> float:
         """``L C + c_t`` (mm/N): how far the held ``D_p`` gives per newton of pair force."""
         return self.L * self.C + self.transmission
+
+    def as_dict(self) -> dict:
+        """The section's numbers for a JSON file (N, mm)."""
+        return {"EI_bend": self.EI_bend, "EI_lateral": self.EI_lateral, "GJ": self.GJ, "EA_o": self.EA_o,
+                "EA_i": self.EA_i, "d_o": self.d_o, "d_i": self.d_i, "L": self.L,
+                "transmission": self.transmission, "weight": self.weight}
 
     @property
     def K(self) -> np.ndarray:
@@ -304,22 +305,11 @@ def _prepare(chain, acts, gravity, steps):
     return acts
 
 
-def _guess(chain, acts, force, moment, gravity):
-    """Base force and moment of the loads on the straight chain, each ``N`` at its unloaded value."""
-    F = np.asarray(force, dtype=float)
-    total = F.copy()
-    M = np.asarray(moment, dtype=float).copy()
-    z = 0.0
-    g = np.zeros(3) if gravity is None else np.asarray(gravity, dtype=float)
-    for sec, act in zip(chain, acts):
-        z += act.q
-        w = sec.weight * sec.L * g
-        total = total + w
-        M = M + np.cross([0.0, 0.0, z + 0.5 * sec.L], w)
-        z += sec.L
-    M = M + np.cross([0.0, 0.0, z], F)
+def _unloaded(chain, acts):
+    """The exact state without loads: no internal force or moment, each ``N`` at its unloaded
+    value (held position) or the held one (:func:`free_pair_force`)."""
     N = [free_pair_force(s, a.D_p) if a.held == "position" else a.N for s, a in zip(chain, acts)]
-    return np.concatenate([total, M, N])
+    return np.concatenate([np.zeros(6), N])
 
 
 def solve(chain, acts, *, force=(0.0, 0.0, 0.0), moment=(0.0, 0.0, 0.0), gravity=None,
@@ -365,8 +355,7 @@ def solve(chain, acts, *, force=(0.0, 0.0, 0.0), moment=(0.0, 0.0, 0.0), gravity
             # along a path that changes only the tip loads, dr/dλ = −[ΔF; ΔM; 0] is known: the
             # continuation then predicts each step along the tangent J⁻¹ [ΔF; ΔM; 0]
             tangent = np.concatenate([F - F0, M - M0, np.zeros(len(chain))]) if np.array_equal(g0, g1) else None
-            x = _continue(shooter, _guess(chain, acts, 0.0 * F, 0.0 * M, None) if x_start is None else x_start,
-                          tangent)
+            x = _continue(shooter, _unloaded(chain, acts) if x_start is None else x_start, tangent)
     return _state(chain, acts, x, F, M, g, steps)
 
 

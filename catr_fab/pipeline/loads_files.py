@@ -53,9 +53,7 @@ def _sweep(segment, outer: dict, inner: dict) -> dict:
                          "compliance": C.tolist(), **axes}
         rows.append(row)
     return {"segment": segment.name, "frame": "segment base frame (x toward the outer spine, theta_M = 0)",
-            "section": {"EI_bend": sec.EI_bend, "EI_lateral": sec.EI_lateral, "GJ": sec.GJ, "EA_o": sec.EA_o,
-                        "EA_i": sec.EA_i, "d_o": sec.d_o, "d_i": sec.d_i, "L": sec.L,
-                        "transmission": sec.transmission},
+            "section": sec.as_dict(),
             "rows": rows}
 
 

@@ -67,19 +67,18 @@ def fit_table_iv(segment, outer: dict, inner: dict, setup: str, train_loads=(20,
 
 
 def table_iv_calibration(segment, outer: dict, inner: dict, frictionless=None, setups=None,
-                         train_loads=(20,), fits=None) -> dict:
+                         train_loads=(20,)) -> dict:
     """Every set-up calibrated on ``train_loads`` beside the frictionless columns
     (:func:`~catr_fab.validation.table_iv_rod.setups`, or ``frictionless`` if given): each set-up is
-    fitted separately, since the paper does not say which it used (or ``fits``, the
-    :func:`fit_table_iv` of each, already made).  Returns ``{"frictionless": [{"setup", "held",
-    "rms"}], "best_frictionless", "calibrated": [fit_table_iv], "best_calibrated"}`` (best: the
-    smallest rms among the columns that have one; held-out rms for the calibrated)."""
+    fitted separately, since the paper does not say which it used.  Returns ``{"frictionless":
+    [{"setup", "held", "rms"}], "best_frictionless", "calibrated": [fit_table_iv],
+    "best_calibrated"}`` (best: the smallest rms among the columns that have one; held-out rms for
+    the calibrated)."""
     cols = frictionless if frictionless is not None else table_iv_rod.setups(segment, outer, inner)
     plain = [{"setup": c["setup"], "held": c["held"], "rms": c["rms"]} for c in cols]
     with_rms = [c for c in plain if c["rms"] is not None]
-    if fits is None:
-        fits = [fit_table_iv(segment, outer, inner, s, train_loads)
-                for s in (setups if setups is not None else table_iv_rod.SETUPS)]
+    fits = [fit_table_iv(segment, outer, inner, s, train_loads)
+            for s in (setups if setups is not None else table_iv_rod.SETUPS)]
     ok = [f for f in fits if f["heldout_rms"] is not None]
     return {"frictionless": plain, "best_frictionless": min(with_rms, key=lambda c: c["rms"]) if with_rms else None,
             "calibrated": fits, "best_calibrated": min(ok, key=lambda f: f["heldout_rms"]) if ok else None}
