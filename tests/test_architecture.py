@@ -270,10 +270,11 @@ def test_every_package_has_its_paragraph_in_docs_architecture():
 
 
 def test_every_file_is_written_by_the_one_writer():
-    """Only catr_fab/io/atomic.py opens a file for writing (docs/architecture.md, io)."""
+    """Only catr_fab/io/atomic.py opens a file for writing (docs/architecture.md, io).  ``os.fdopen``
+    is not opening a file: it wraps a descriptor already open (the FE solvers' pipes)."""
     import re
 
-    pattern = re.compile(r"\.write_(bytes|text)\(|open\([^)]*[\"'][wa]b?[\"']")
+    pattern = re.compile(r"\.write_(bytes|text)\(|(?<!fd)open\([^)]*[\"'][wa]b?[\"']")
     hits = [f"{p.relative_to(PACKAGE)}:{i}: {line.strip()[:80]}" for p in PACKAGE.rglob("*.py")
             if p.name != "atomic.py" for i, line in enumerate(p.read_text("utf-8").splitlines(), 1)
             if pattern.search(line) and "def write_" not in line]

@@ -194,31 +194,49 @@ def _rz(a: float) -> np.ndarray:
 def _curvature(sec: RodSection, R, n, m, N):
     """Body curvature ``u`` (3, k) from the constitutive law of the module docstring, for frames
     ``R`` (3, 3, k), internal forces ``n`` and moments ``m`` (3, k) and pair forces ``N`` (k,)."""
-    mb = (R * m[:, None, :]).sum(axis=0)  # Rᵀ m
-    mb[1] += sec.lever * N + sec.d_o * (R[:, 2] * n).sum(axis=0)
-    return mb / sec.K[:, None]
+    return _curvature_with(sec.lever, sec.d_o, sec.K[:, None], R, n, m, N)
 
 
-def _rhs(sec: RodSection, f, y, N):
+def _curvature_with(lever, d_o, K, R, n, m, N):
+    """:func:`_curvature` with the section's ``lever``, ``d_o`` and ``K`` (3, 1) given (the
+    integration reads them once, not at each of its hundreds of calls)."""
+    mb = np.add.reduce(R * m[:, None, :], axis=0)  # Rᵀ m (ndarray.sum without its Python wrapper)
+    mb[1] += lever * N + d_o * np.add.reduce(R[:, 2] * n, axis=0)
+    return mb / K
+
+
+#: Index orders of the cross products in :func:`_rhs`: ``(a × b)_i = a_{i+1} b_{i+2} − a_{i+2} b_{i+1}``.
+_NEXT, _AFTER = np.array([1, 2, 0]), np.array([2, 0, 1])
+
+
+def _rhs(consts, y, N):
     """``y'`` for the flat state ``y`` (19, k): rows ``p`` 0–2, ``R`` 3–11 (row-major), ``n`` 12–14,
-    ``m`` 15–17, ``∫u₂`` 18.  Written out component by component: at 15 columns numpy's per-call
-    cost dominates, and this is a third of the calls of the cross/einsum form."""
+    ``m`` 15–17, ``∫u₂`` 18; ``consts`` = ``(lever, d_o, K (3, 1), −f (3, 1))`` of the section and
+    its distributed load ``f`` (N/mm).
+
+    Written for numpy's per-call cost, which dominates at 15 columns (1–2 µs a call against
+    nanoseconds of arithmetic): each cross product (``R' = R [u]ₓ`` column by column, ``m' = n ×
+    p'``) is one pair of gathered products (``take``, a third of the cost of fancy indexing here)
+    and one difference, instead of a line per component, and the section's constants come
+    computed.  Each entry is the same two products and one difference as a component-by-component
+    line, so the result is the same to the bit; 30 µs a call, and the build's rod load cases
+    2.75 CPU s instead of 3.6 (benchmarks/README.md "Rod load cases")."""
+    lever, d_o, K, minus_f = consts
     k = y.shape[1]
     R = y[3:12].reshape(3, 3, k)
     n, m = y[12:15], y[15:18]
-    u = _curvature(sec, R, n, m, N)
+    u = _curvature_with(lever, d_o, K, R, n, m, N)
     dy = np.empty_like(y)
     t = R[:, 2]
-    stretch = 1.0 + sec.d_o * u[1]  # the axis lengthens as the outer neutral fibre keeps its length
-    dy[0:3] = t * stretch
-    dR = dy[3:12].reshape(3, 3, k)
-    dR[:, 0] = R[:, 1] * u[2] - t * u[1]
-    dR[:, 1] = t * u[0] - R[:, 0] * u[2]
-    dR[:, 2] = R[:, 0] * u[1] - R[:, 1] * u[0]
-    dy[12:15] = -f[:, None]
-    dy[15] = (n[1] * t[2] - n[2] * t[1]) * stretch  # −p' × n
-    dy[16] = (n[2] * t[0] - n[0] * t[2]) * stretch
-    dy[17] = (n[0] * t[1] - n[1] * t[0]) * stretch
+    stretch = 1.0 + d_o * u[1]  # the axis lengthens as the outer neutral fibre keeps its length
+    np.multiply(t, stretch, out=dy[0:3])
+    # column j of R' = R [u]ₓ is R_{j+1} u_{j+2} − R_{j+2} u_{j+1} (R_j the j-th column)
+    np.subtract(R.take(_NEXT, axis=1) * u.take(_AFTER, axis=0), R.take(_AFTER, axis=1) * u.take(_NEXT, axis=0),
+                out=dy[3:12].reshape(3, 3, k))
+    dy[12:15] = minus_f
+    # m' = −p' × n = (n × t) stretch
+    np.multiply(n.take(_NEXT, axis=0) * t.take(_AFTER, axis=0) - n.take(_AFTER, axis=0) * t.take(_NEXT, axis=0),
+                stretch, out=dy[15:18])
     dy[18] = u[1]
     return dy
 
@@ -227,12 +245,13 @@ def _integrate(sec: RodSection, f, y, N, steps: int, record: bool):
     """RK4 over one segment from its base for the flat states ``y`` (19, k); returns the end state
     and, with ``record``, the states at every step (steps + 1, 19, k)."""
     h = sec.L / steps
+    consts = (sec.lever, sec.d_o, sec.K[:, None], -f[:, None])
     out = [y] if record else None
     for _ in range(steps):
-        k1 = _rhs(sec, f, y, N)
-        k2 = _rhs(sec, f, y + (0.5 * h) * k1, N)
-        k3 = _rhs(sec, f, y + (0.5 * h) * k2, N)
-        k4 = _rhs(sec, f, y + h * k3, N)
+        k1 = _rhs(consts, y, N)
+        k2 = _rhs(consts, y + (0.5 * h) * k1, N)
+        k3 = _rhs(consts, y + (0.5 * h) * k2, N)
+        k4 = _rhs(consts, y + h * k3, N)
         y = y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
         if record:
             out.append(y)

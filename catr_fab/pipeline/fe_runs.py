@@ -55,43 +55,68 @@ def _store(folder: Path | None, tube: Tube, length: float, level: str, kind: str
 
 
 class _Worker:
-    """One ``python -m catr_fab.pipeline.fe_worker`` process, asked one job at a time."""
+    """One solving process (:mod:`catr_fab.pipeline.fe_worker`), asked one job at a time through
+    the binary streams ``send`` and ``receive``; ``proc`` the :class:`subprocess.Popen` of the
+    first process (the others are its forked children)."""
 
-    def __init__(self):
-        import os
-        import subprocess
-        import sys
-
-        import catr_fab
-        from catr_fab.pipeline.fe_worker import THREAD_ENV
-
-        env = {**os.environ, **THREAD_ENV}
-        # the child imports the same catr_fab as this process, installed or not: its root first on
-        # PYTHONPATH, and -P keeps -m from putting the working folder (another checkout?) before it
-        root = str(Path(catr_fab.__file__).resolve().parents[1])
-        env["PYTHONPATH"] = os.pathsep.join([root] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
-        self.proc = subprocess.Popen([sys.executable, "-P", "-m", "catr_fab.pipeline.fe_worker"],
-                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env)
+    def __init__(self, send, receive, proc=None):
+        self.send, self.receive, self.proc = send, receive, proc
 
     def ask(self, job) -> dict:
         import pickle
 
         from catr_fab.errors import CatrFabError
 
-        pickle.dump(job, self.proc.stdin, protocol=pickle.HIGHEST_PROTOCOL)
-        self.proc.stdin.flush()
+        pickle.dump(job, self.send, protocol=pickle.HIGHEST_PROTOCOL)
+        self.send.flush()
         try:
-            status, value = pickle.load(self.proc.stdout)
+            status, value = pickle.load(self.receive)
         except EOFError:
-            raise CatrFabError(f"stiffness: the process solving {job[0]} ended without an answer "
-                               f"(exit status {self.proc.wait()})") from None
+            status = None if self.proc is None else self.proc.poll()
+            how = "a forked solver" if self.proc is None else "still running" if status is None else f"exit status {status}"
+            raise CatrFabError(f"stiffness: the process solving {job[0]} ended without an answer ({how})") from None
         if status == "error":
             raise value
         return value
 
     def close(self) -> None:
-        self.proc.stdin.close()
-        self.proc.wait()
+        """End its input (it ends at the end of its input)."""
+        self.send.close()
+
+
+def _start_workers(n: int) -> tuple[list[_Worker], object]:
+    """``n`` solving processes: one fresh interpreter, which forks the other ``n − 1`` once it has
+    imported what a solve needs (:mod:`catr_fab.pipeline.fe_worker`); ``(workers, Popen)``."""
+    import os
+    import subprocess
+    import sys
+
+    import catr_fab
+    from catr_fab.pipeline.fe_worker import worker_env
+
+    env = worker_env(os.environ)
+    # the child imports the same catr_fab as this process, installed or not: its root first on
+    # PYTHONPATH, and -P keeps -m from putting the working folder (another checkout?) before it
+    root = str(Path(catr_fab.__file__).resolve().parents[1])
+    env["PYTHONPATH"] = os.pathsep.join([root] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    mine, theirs = [], []
+    for _ in range(n - 1):
+        job_r, job_w = os.pipe()
+        ans_r, ans_w = os.pipe()
+        mine.append((job_w, ans_r))
+        theirs.append((job_r, ans_w))
+    try:
+        proc = subprocess.Popen([sys.executable, "-P", "-m", "catr_fab.pipeline.fe_worker",
+                                 *(f"{r},{w}" for r, w in theirs)],
+                                stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env,
+                                pass_fds=[fd for pair in theirs for fd in pair])
+    finally:
+        for pair in theirs:
+            for fd in pair:
+                os.close(fd)
+    workers = [_Worker(proc.stdin, proc.stdout, proc)]
+    workers += [_Worker(os.fdopen(w, "wb"), os.fdopen(r, "rb")) for w, r in mine]
+    return workers, proc
 
 
 def _solve_all(jobs: list, workers: int, progress=None, finished=None, meanwhile=None):
@@ -102,7 +127,8 @@ def _solve_all(jobs: list, workers: int, progress=None, finished=None, meanwhile
     thread, which otherwise only waits.
 
     The tubes are solved side by side, up to ``workers`` at a time, each job in one of ``workers``
-    fresh interpreters (:mod:`catr_fab.pipeline.fe_worker`, which says why not ``multiprocessing``):
+    processes: a fresh interpreter and its forked children (:mod:`catr_fab.pipeline.fe_worker`,
+    which says why not ``multiprocessing``):
     CHOLMOD holds the GIL, so threads alone would gain nothing (docs/stiffness.md §3), and the
     meshing and assembly are Python too.  A thread per process hands it its jobs, in the order
     given (largest first).  Each solves with one BLAS thread (:func:`~catr_fab.pipeline.fe_worker.solve`), so the
@@ -113,7 +139,7 @@ def _solve_all(jobs: list, workers: int, progress=None, finished=None, meanwhile
     import queue
     from concurrent.futures import ThreadPoolExecutor, as_completed
 
-    procs = [_Worker() for _ in range(max(1, min(workers, len(jobs))))]
+    procs, first = _start_workers(max(1, min(workers, len(jobs))))
     idle: queue.Queue = queue.Queue()
     for w in procs:
         idle.put(w)
@@ -141,6 +167,9 @@ def _solve_all(jobs: list, workers: int, progress=None, finished=None, meanwhile
     finally:
         for w in procs:
             w.close()
+        first.wait()  # it waits for its forked children
+        for w in procs[1:]:
+            w.receive.close()
     yield from zip(jobs, records)
 
 
