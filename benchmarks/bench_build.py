@@ -6,7 +6,10 @@ memory of the child (ru_maxrss).  Also checks that consecutive builds give ident
 hashes.  Runs are 3 s apart.  ``--step`` builds with ``--step`` too: one build first fills a
 scratch STEP cache (its time is printed as the cold run), the timed runs then read the tubes'
 solids from it; with ``--cold`` as well, every timed run starts from an empty STEP cache (the
-first build of a design).  Usage: ``python benchmarks/bench_build.py [REPEAT] [--step [--cold]]``.
+first build of a design).  ``--first``: every run is a first build on a fresh machine: a new
+empty ``CATR_FAB_CACHE`` (stiffness, rod load cases, figures) and a new empty ``MPLCONFIGDIR``
+(matplotlib's font list) per run.  Usage:
+``python benchmarks/bench_build.py [REPEAT] [--step [--cold] | --first]``.
 """
 
 from __future__ import annotations
@@ -23,15 +26,16 @@ ARGS = [a for a in sys.argv[1:] if not a.startswith("--")]
 REPEAT = int(ARGS[0]) if ARGS else 3
 STEP = "--step" in sys.argv[1:]
 COLD = STEP and "--cold" in sys.argv[1:]
+FIRST = "--first" in sys.argv[1:] and not STEP
 PAUSE = 3.0  # seconds between runs
 EXE = Path(sys.executable).with_name("catr-fab")
 
 
-def one(out: Path) -> tuple[float, dict, float]:
+def one(out: Path, env: dict | None = None) -> tuple[float, dict, float]:
     before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     t0 = time.perf_counter()
     cmd = [str(EXE), "build", "-o", str(out), "--json", *(["--step"] if STEP else [])]
-    res = subprocess.run(cmd, capture_output=True, text=True, check=True)
+    res = subprocess.run(cmd, capture_output=True, text=True, check=True, env=env)
     wall = time.perf_counter() - t0
     peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     return wall, json.loads(res.stdout), max(peak, before) / 1024.0
@@ -58,7 +62,13 @@ def main() -> None:
 
                 shutil.rmtree(Path(tmp) / "cache" / "step", ignore_errors=True)
             out = Path(tmp) / f"run{k}"
-            wall, summary, peak = one(out)
+            env = None
+            if FIRST:
+                import os
+
+                env = {**os.environ, "CATR_FAB_CACHE": str(Path(tmp) / f"cache{k}"),
+                       "MPLCONFIGDIR": str(Path(tmp) / f"mpl{k}")}
+            wall, summary, peak = one(out, env)
             walls.append(wall)
             peaks.append(peak)
             for s in summary["stages"]:
@@ -66,7 +76,8 @@ def main() -> None:
             size = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
             m = json.loads((out / "manifest.json").read_text())
             manifests.append([(f["path"], f["sha256"]) for f in m["files"]])
-    kind = " --step, STEP cache empty each run" if COLD else " --step, STEP cache warm" if STEP else ""
+    kind = (" --step, STEP cache empty each run" if COLD else " --step, STEP cache warm" if STEP
+            else ", first build: every cache and the font list empty each run" if FIRST else "")
     print(f"catr-fab build{kind} (paper-dual-segment), {REPEAT} runs")
     print("| quantity | min | median | max |")
     print("|---|---|---|---|")

@@ -120,7 +120,9 @@ def loads_data(robot, tubes: list[dict], table_iv: bool, workers: int = 1) -> di
 
 
 def stage_loads(ctx: BuildContext) -> list[Path]:
-    """``loads.json`` (module docstring); nothing when the ``stiffness`` stage did not run."""
+    """``loads.json`` (module docstring); nothing when the ``stiffness`` stage did not run.
+    ``ctx.results["loads"]`` is its data with ``figure_svg``, the report's compliance figure
+    (:func:`catr_fab.report.loads_figures.compliance_ellipses`)."""
     from catr_fab.io.atomic import write_text
     from catr_fab.pipeline.bench import is_bench_segment
 
@@ -130,9 +132,14 @@ def stage_loads(ctx: BuildContext) -> list[Path]:
         return []
     import os
 
+    from catr_fab.report.loads_figures import compliance_ellipses
+
     workers = (ctx.options.get("workers") or os.cpu_count() or 1) if ctx.options.get("parallel", True) else 1
     data = loads_data(ctx.robot, stiffness["tubes"], is_bench_segment(ctx.robot.segments[0]), workers)
-    ctx.results["loads"] = data
     path = ctx.out / "loads.json"
     write_text(path, json_text(data))
+    # The report's compliance figure is drawn here, like the stiffness stage's strain map: on a
+    # first build this stage's process has time to spare beside the others, where the report
+    # stage at the end runs alone (benchmarks/README.md "Build end to end").
+    ctx.results["loads"] = {**data, "figure_svg": compliance_ellipses(list(data["segments"]))}
     return [path]

@@ -178,10 +178,11 @@ def _statics_context(st) -> dict | None:
 
 
 def _loads_context(loads) -> dict | None:
-    """The rod's compliance over ``D_p`` and Table IV under every set-up (docs/model.md §3.7, §7.2)."""
+    """The rod's compliance over ``D_p`` and Table IV under every set-up (docs/model.md §3.7, §7.2),
+    from the ``loads`` stage's results (its compliance figure, ``figure_svg``, drawn there)."""
     if not loads:
         return None
-    from catr_fab.report.loads_figures import LOAD_N, compliance_ellipses
+    from catr_fab.report.loads_figures import LOAD_N
 
     segments = []
     for seg in loads["segments"]:
@@ -203,7 +204,7 @@ def _loads_context(loads) -> dict | None:
                               for c in t4["setups"]]}
         ranked = [c for c in setups["columns"] if c["rms"] is not None]
         setups["best"] = min(ranked, key=lambda c: c["rms"]) if ranked else None
-    return {"svg": compliance_ellipses(list(loads["segments"])), "load_g": LOAD_N / 9.80665e-3,
+    return {"svg": loads["figure_svg"], "load_g": LOAD_N / 9.80665e-3,
             "segments": segments, "setups": setups, "model": loads["model"]}
 
 
