@@ -250,7 +250,10 @@ def tube_views(views: list[tuple[str, np.ndarray, np.ndarray]]) -> str:
     """
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    fig = new_figure(2.4 * len(views), 3.6)
+    # placed by hand, not by the constrained layout: on 3D axes it draws every triangle once more
+    # to measure them (0.6 → 0.26 CPU s for the paper design's four tubes)
+    fig = new_figure(2.4 * len(views), 3.6, layout=None)
+    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.0, top=0.92, wspace=0.0)
     for k, (title, V, F) in enumerate(views):
         ax = fig.add_subplot(1, len(views), k + 1, projection="3d")
         tri = V[F]
