@@ -77,12 +77,12 @@ STAGES: list[Stage] = [
     Stage("job", stage_job, writes=("job",), cost=0.3),
     Stage("drawing", stage_drawing, cost=0.12),
     Stage("tolerance", stage_tolerance, writes=("tolerance",), cost=0.4),
-    # cold: the four tubes of the paper design, 13 CPU seconds in the solving processes (13.0-14.5
-    # in four cold builds at a load of 7-10; 16 before OMP_THREAD_LIMIT, catr_fab.pipeline.fe_worker)
+    # cold: the four tubes of the paper design, 11.5-13 CPU seconds in the solving processes (16
+    # before OMP_THREAD_LIMIT, catr_fab.pipeline.fe_worker)
     Stage("stiffness", stage_stiffness, writes=("stiffness",), cost=0.3, cold_cost=13.0),
-    # joins the stiffness group (it reads its records); cold: the rod's sweeps, Table IV set-ups and their
-    # calibrations, 20 CPU s (benchmarks/README.md "Rod load cases")
-    Stage("loads", stage_loads, reads=("stiffness",), writes=("loads",), cost=0.05, cold_cost=20.0),
+    # joins the stiffness group (it reads its records); cold: the rod's sweeps and Table IV set-ups on
+    # two processes, 2.8 CPU s, and the report's compliance figure, 0.5 (benchmarks/README.md "Rod load cases")
+    Stage("loads", stage_loads, reads=("stiffness",), writes=("loads",), cost=0.05, cold_cost=3.3),
     Stage("optimise", stage_optimise, writes=("optimise",), cost=1.0),
     Stage("verification", stage_verification, writes=("verification", "workspace", "workspace_points", "statics"),
           cost=0.45),

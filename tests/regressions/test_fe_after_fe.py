@@ -3,8 +3,8 @@
 Found while making the FE parallel: CHOLMOD runs GNU OpenMP parallel regions, whose thread team
 does not survive a fork, so a tube solved in a process forked from one that had factorised before
 waited for ever in its first factorisation (a pytest worker that had run the FE tests, then a
-build).  The tubes are now solved in fresh interpreters (catr_fab/pipeline/fe_worker.py), whatever
-the caller did before.
+build).  The tubes are now solved in a fresh interpreter and the solvers it forks before any
+factorisation (catr_fab/pipeline/fe_worker.py), whatever the caller did before.
 """
 
 from __future__ import annotations
