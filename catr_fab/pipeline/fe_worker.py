@@ -47,10 +47,10 @@ THREAD_ENV = {"OMP_THREAD_LIMIT": "1", "OPENBLAS_NUM_THREADS": "1"}
 #: 2.0–2.8 s of system time for the paper design's four tubes.  ``hugetlb=1`` backs the large
 #: blocks with transparent huge pages (the kernel's ``madvise`` mode; a no-op where they are
 #: off), and a fixed 32 MiB threshold keeps the blocks below it in the heap
-#: for reuse instead of returning them: 62k faults and 1.2–1.5 s, the peak resident memory
+#: for reuse instead of returning them: 62k faults and 1.2–1.7 s, the peak resident memory
 #: 670 MB against 650 (a 128 MiB threshold kept more and peaked at 720–770 MB, over the
 #: 700 MB bar).  How memory is placed does not change the arithmetic: the records are the
-#: same to the bit (benchmarks/README.md, "Finite elements").
+#: same to the bit (benchmarks/README.md, "FE stiffness").
 MALLOC_TUNABLES = "glibc.malloc.hugetlb=1:glibc.malloc.mmap_threshold=33554432:glibc.malloc.trim_threshold=33554432"
 
 
@@ -69,7 +69,7 @@ def solve(job) -> dict:
     The processes share the cores with each other and with the rest of a build.  CHOLMOD's
     OpenBLAS (the system's, not numpy's) otherwise starts a thread per core that spins while it
     waits: two solving processes on two cores then spent 9 s of system time in a 13 s run, and
-    with one thread each the same run took 11 s (benchmarks/README.md, "Finite elements").  One
+    with one thread each the same run took 11 s (benchmarks/README.md, "FE stiffness").  One
     thread also makes the record the same to the bit on any machine: a threaded BLAS sums in an
     order that depends on its number of threads, which moved the last digits.  CHOLMOD's own
     OpenMP loops are held to one thread by :data:`THREAD_ENV`, which the caller sets.
