@@ -15,6 +15,7 @@ empty ``CATR_FAB_CACHE`` (stiffness, rod load cases, figures) and a new empty ``
 from __future__ import annotations
 
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -45,8 +46,6 @@ def main() -> None:
     walls, manifests, peaks, stages = [], [], [], {}
     with tempfile.TemporaryDirectory() as tmp:
         if STEP:
-            import os
-
             # A scratch STEP cache (the stiffness cache stays the user's: its cold solve is 45 s).
             os.environ["CATR_FAB_CACHE"] = str(Path(tmp) / "cache")
             stiff = Path(os.path.expanduser("~/.cache/catr_fab/stiffness"))
@@ -64,8 +63,6 @@ def main() -> None:
             out = Path(tmp) / f"run{k}"
             env = None
             if FIRST:
-                import os
-
                 env = {**os.environ, "CATR_FAB_CACHE": str(Path(tmp) / f"cache{k}"),
                        "MPLCONFIGDIR": str(Path(tmp) / f"mpl{k}")}
             wall, summary, peak = one(out, env)

@@ -13,19 +13,9 @@ import numpy as np
 import pytest
 
 from catr_fab.pipeline import fe_runs, fe_worker
+from catr_fab.pipeline.stages import _without_seconds  # a record without its timings, as the build writes it
 
 TWO = ["distal-inner", "distal-outer"]
-
-
-def _values(rec: dict) -> dict:
-    """A record without its timings (which differ from run to run)."""
-    def strip(v):
-        if isinstance(v, dict):
-            return {k: strip(x) for k, x in v.items() if k != "seconds"}
-        if isinstance(v, list):
-            return [strip(x) for x in v]
-        return v
-    return strip(rec)
 
 
 def test_one_interpreter_is_started_and_forks_the_other_solver(paper_robot, monkeypatch):
@@ -43,7 +33,7 @@ def test_one_interpreter_is_started_and_forks_the_other_solver(paper_robot, monk
     one = fe_runs.stiffness_records(paper_robot, "coarse", cache_dir=False, tubes=TWO, workers=1)
     # the larger tube goes to the first process, the other to the forked one: both the same bits
     for name in TWO:
-        np.testing.assert_equal(_values(two[name]), _values(one[name]))   # exact, arrays included
+        np.testing.assert_equal(_without_seconds(two[name]), _without_seconds(one[name]))   # exact, arrays included
 
 
 def test_an_error_in_either_solver_reaches_the_caller(paper_robot):
